@@ -1,11 +1,16 @@
 // The whole dynamic stage per frame on the simulator's sequences (OS1-32, about 30k points per
 // sweep), fixed sensor and walking sensor (true poses): one classify() per iteration over 40
-// sweeps after a 20-sweep warm-up. The per-stage medians (wall clock, from FrameStats) are
-// reported as counters: map update, delayed re-evaluation, S-T normals and validation,
-// consistency check with memory and labelling; the Time/CPU columns are the whole classify().
+// sweeps after a 20-sweep warm-up. The per-stage medians (process CPU time, from FrameStats)
+// are reported as counters [ms]: map update, delayed re-evaluation, S-T normals and
+// validation, consistency check with memory and labelling; `queries` counts full S-T
+// evaluations and `reused` the query voxels that kept a recent stable reading. The Time/CPU
+// columns are the whole classify(). The *_NoReuse runs read every query voxel at every frame:
+// the baseline of the stable-reading reuse, measured in the same run.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
+#include <ctime>
 #include <dlivo/dynamic/detector.hpp>
 #include <dlivo/sim/generator.hpp>
 #include <map>
@@ -15,6 +20,22 @@
 namespace {
 
 using namespace dlivo;
+
+/// Process CPU time as a std::chrono clock: stage times that other work on a shared machine
+/// inflates less than wall time does.
+struct CpuClock {
+  using rep = double;
+  using period = std::micro;
+  using duration = std::chrono::duration<rep, period>;
+  using time_point = std::chrono::time_point<CpuClock>;
+  static constexpr bool is_steady = true;
+  static time_point now() {
+    return time_point(duration(1e6 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC));
+  }
+};
+struct BenchTraits : dynamic::DefaultDetectorTraits {
+  using Clock = CpuClock;
+};
 
 struct Sweep {
   std::vector<Eigen::Vector3f> points;
@@ -60,11 +81,12 @@ double median(std::vector<double> v) {
 }
 
 void run(benchmark::State& state, const std::string& scene, bool time_delayed,
-         const std::string& motion = "fixed") {
+         const std::string& motion = "fixed", bool reuse = true) {
   const auto& sw = sweeps(scene, motion);
   dynamic::DetectorSettings settings;
   settings.time_delayed = time_delayed;
-  dynamic::DynamicDetector<> det(settings);
+  if (!reuse) settings.reuse.max_age = 0;
+  dynamic::DynamicDetector<BenchTraits> det(settings);
   std::vector<dynamic::Label> labels;
   const std::size_t warm = 20;
   double clock = 0.0;  // sweeps are replayed with their times shifted forward
@@ -90,7 +112,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
     if (k % sw.size() == 0) clock += sw.back().end + 0.1;
   };
   for (; k < warm; advance()) det.classify(view(k, times), labels);
-  std::vector<double> map_ms, queue_ms, st_ms, scc_ms, total_ms;
+  std::vector<double> map_ms, queue_ms, st_ms, scc_ms, total_ms, queries, reused;
   std::size_t points = 0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -104,6 +126,8 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
     st_ms.push_back(st.st_ms);
     scc_ms.push_back(st.scc_ms);
     total_ms.push_back(st.total_ms);
+    queries.push_back(static_cast<double>(st.queries));
+    reused.push_back(static_cast<double>(st.reused));
     points += v.size;
     advance();
     state.ResumeTiming();
@@ -113,6 +137,8 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
   state.counters["st_ms"] = median(st_ms);
   state.counters["scc_ms"] = median(scc_ms);
   state.counters["total_ms"] = median(total_ms);
+  state.counters["queries"] = median(queries);
+  state.counters["reused"] = median(reused);
   state.counters["points"] = static_cast<double>(points) / static_cast<double>(map_ms.size());
 }
 
@@ -134,12 +160,20 @@ void BM_Dynamic_Office_Walk(benchmark::State& s) {
 void BM_Dynamic_Corridor_Walk(benchmark::State& s) {
   run(s, "corridor", true, "walk");
 }
+void BM_Dynamic_Office_NoReuse(benchmark::State& s) {
+  run(s, "office", true, "fixed", false);
+}
+void BM_Dynamic_Office_Walk_NoReuse(benchmark::State& s) {
+  run(s, "office", true, "walk", false);
+}
 BENCHMARK(BM_Dynamic_Office)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Corridor)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_PosterWall)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Office_NoTD)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Office_Walk)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Corridor_Walk)->Iterations(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dynamic_Office_NoReuse)->Iterations(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dynamic_Office_Walk_NoReuse)->Iterations(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

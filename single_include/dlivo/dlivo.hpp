@@ -1254,7 +1254,10 @@ class SpatialConsistencyCheck {
 //
 // Entries and members live in two flat arrays in arrival order; each frame compacts the
 // survivors in place. Capacities are fixed by the settings and reserved up front, so the queue
-// never allocates after construction; when full, the oldest entries are discarded first.
+// never allocates after construction; when full, the oldest entries are discarded first. The
+// arrays are reserved half again as large as the capacities: entries discarded to make room
+// leave a dead prefix, and the slack lets it be dropped once per half-capacity of arrivals
+// instead of once per arrival (which made a full queue quadratic on dense scans).
 
 #include <Eigen/Geometry>
 #include <cstddef>
@@ -1364,8 +1367,8 @@ class DelayedQueue {
     settings_ = settings;
     entries_.clear();
     members_.clear();
-    entries_.reserve(settings.max_entries);
-    members_.reserve(settings.max_members);
+    entries_.reserve(slack(settings.max_entries));
+    members_.reserve(slack(settings.max_members));
     head_ = 0;
     member_head_ = 0;
   }
@@ -1390,7 +1393,8 @@ class DelayedQueue {
     // discarded prefix if the arrays have no room left at their ends.
     while (size() + 1 > settings_.max_entries || num_members() + n > settings_.max_members)
       discard_front(released);
-    if (entries_.size() + 1 > settings_.max_entries || members_.size() + n > settings_.max_members)
+    if (entries_.size() + 1 > slack(settings_.max_entries) ||
+        members_.size() + n > slack(settings_.max_members))
       compact_front();
     PendingEntry e = entry;
     e.retries = 0;
@@ -1471,6 +1475,9 @@ class DelayedQueue {
   }
 
  private:
+  /// Physical room of an array holding at most `capacity` live items.
+  static std::size_t slack(std::size_t capacity) { return capacity + capacity / 2 + 1; }
+
   static void release(std::uint64_t scan_id, const PendingMember& m, Fate fate,
                       std::vector<ReleasedPoint>& out) {
     out.push_back({scan_id, m.index, fate, m.p, m.t});
@@ -1539,6 +1546,7 @@ class DelayedQueue {
 // buffers are reserved for, and its default settings; with readable checks of what a user's
 // traits struct must provide.
 
+#include <chrono>
 #include <cstddef>
 #include <type_traits>
 
@@ -2239,23 +2247,17 @@ class ShortTermMap {
   /// place was already occupied then. Label-free evidence of static structure.
   bool occupied_before(const Eigen::Vector3f& p, float radius, float t) const {
     const float inv = grid_.inv_voxel_size();
+    const VoxelKey own = search::voxel_of(p.x(), p.y(), p.z(), inv);
+    const float r2 = radius * radius;
+    // p's own voxel first: on occupied structure the answer is almost always found there.
+    if (occupied_in(own, p, r2, t)) return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
-    const float r2 = radius * radius;
     for (std::int32_t z = lo.z; z <= hi.z; ++z)
       for (std::int32_t y = lo.y; y <= hi.y; ++y)
         for (std::int32_t x = lo.x; x <= hi.x; ++x) {
-          const auto* v = grid_.find({x, y, z});
-          if (v == nullptr) continue;
-          const search::TimedPoint* b = grid_.block(*v);
-          const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
-          // Points are in time order: stop at the first one newer than t.
-          for (std::uint32_t i = 0; i < v->size; ++i) {
-            const search::TimedPoint& q = b[(v->head + i) & mask];
-            if (q.t > t) break;
-            const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
-            if (dx * dx + dy * dy + dz * dz <= r2) return true;
-          }
+          const VoxelKey k{x, y, z};
+          if (k != own && occupied_in(k, p, r2, t)) return true;
         }
     return false;
   }
@@ -2324,6 +2326,22 @@ class ShortTermMap {
   }
 
   void push_newest() { grid_.insert_batch(newest_.data(), newest_.size()); }
+
+  /// Whether voxel k holds a point taken at or before t within sqrt(r2) of p.
+  bool occupied_in(const VoxelKey& k, const Eigen::Vector3f& p, float r2, float t) const {
+    const auto* v = grid_.find(k);
+    if (v == nullptr) return false;
+    const search::TimedPoint* b = grid_.block(*v);
+    const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
+    // Points are in time order: stop at the first one newer than t.
+    for (std::uint32_t i = 0; i < v->size; ++i) {
+      const search::TimedPoint& q = b[(v->head + i) & mask];
+      if (q.t > t) break;
+      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+      if (dx * dx + dy * dy + dz * dz <= r2) return true;
+    }
+    return false;
+  }
 
   ShortTermMapSettings settings_;
   search::TimedVoxelGrid grid_;
@@ -2926,6 +2944,80 @@ StNormal<Scalar> read_st_normal(const Eigen::Matrix<Scalar, 4, 4>& cov,
 
 }  // namespace dlivo::dynamic
 // ---- end dlivo/dynamic/st_normal.hpp ----
+// ---- begin dlivo/dynamic/stable_readings.hpp ----
+// StableReadings: which query voxels (world-fixed, at the coarsest reading level) read stable
+// recently, so that unchanged static structure need not have its S-T normal computed at every
+// frame.
+//
+// Static structure dominates a scan and reads stable frame after frame; its S-T normals are
+// most of the detector's cost. A voxel's reading is reused only while two things hold: the
+// voxel read stable at a full S-T evaluation within the last `max_age` frames (so every voxel
+// is read in full at least once every max_age + 1 frames), and the caller's change test
+// passes (the place of the new query point was already occupied a while ago; a mover entering
+// the voxel fails it, and any reading that is not stable drops the voxel from the record).
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+
+namespace dlivo::dynamic {
+
+struct StableReuseSettings {
+  /// A stable reading is reused for at most this many frames after the full evaluation
+  /// that produced it [count]; 0: every query voxel is evaluated at every frame.
+  int max_age = 7;
+  /// Change test: the new query point must lie within this distance of a point the
+  /// short-term map held at least `min_history` earlier [m] ...
+  double radius = 0.06;
+  /// ... or within this much per metre of range, if larger [m/m] (sample spacing grows with
+  /// range).
+  double radius_per_metre = 0.01;
+  double min_history = 0.2;  ///< [s]; two sweeps at 10 Hz
+};
+
+class StableReadings {
+ public:
+  void reserve(std::size_t voxels) {
+    frames_.reserve(voxels);
+    stale_.reserve(voxels);
+  }
+
+  /// Whether voxel `key` read stable at a full evaluation no more than max_age frames before
+  /// `frame`.
+  bool fresh(const VoxelKey& key, std::uint32_t frame, int max_age) const {
+    const std::uint32_t* f = frames_.find(key);
+    return f != nullptr && frame - *f <= static_cast<std::uint32_t>(max_age);
+  }
+
+  /// Record the result of a full evaluation of voxel `key` at `frame`.
+  void record(const VoxelKey& key, std::uint32_t frame, bool stable) {
+    if (stable) {
+      *frames_.try_emplace(key, frame).first = frame;
+    } else {
+      frames_.erase(key);
+    }
+  }
+
+  /// Forget the voxels whose last stable reading is older than max_age frames.
+  void prune(std::uint32_t frame, int max_age) {
+    stale_.clear();
+    frames_.for_each([&](const VoxelKey& k, const std::uint32_t& f) {
+      if (frame - f > static_cast<std::uint32_t>(max_age)) stale_.push_back(k);
+    });
+    for (const VoxelKey& k : stale_) frames_.erase(k);
+  }
+
+  std::size_t size() const { return frames_.size(); }
+  void clear() { frames_.clear(); }
+
+ private:
+  search::VoxelHashMap<std::uint32_t> frames_;
+  std::vector<VoxelKey> stale_;
+};
+
+}  // namespace dlivo::dynamic
+// ---- end dlivo/dynamic/stable_readings.hpp ----
 // ---- begin dlivo/dynamic/temporal_bins.hpp ----
 // Validity of a 4D neighbourhood: enough neighbours, close enough, spread over enough
 // temporal bins with no bin dominating. A neighbourhood that fails is "unknown": its S-T
@@ -3031,6 +3123,10 @@ struct DetectorSettings {
   /// All scan origins of the window within this distance: the sensor counts as fixed [m].
   double sensor_static_tolerance = 0.02;
 
+  /// Reuse of recent stable readings at the coarsest level (stable_readings.hpp); with
+  /// reuse.max_age = 0 every query voxel is read at every frame.
+  StableReuseSettings reuse;
+
   ShortTermMapSettings short_term;
   NeighbourhoodRules neighbourhood;
   StNormalSettings st_normal;
@@ -3046,6 +3142,8 @@ namespace dlivo::dynamic {
 
 /// The paper's defaults for a 32-beam spinning LiDAR. A sensor's traits may derive from it and
 /// override any member, e.g. `static DetectorSettings default_settings()` with a longer window.
+/// An optional `using Clock = ...;` (a std::chrono clock) sets the clock of the stage times in
+/// FrameStats (wall clock by default; benchmarks on a shared machine use a CPU-time clock).
 struct DefaultDetectorTraits {
   using Scalar = float;                                 ///< S-T covariance and eigen solver
   static constexpr std::size_t kPointsPerScan = 32768;  ///< an OS1-32 sweep (32 x 1024)
@@ -3067,6 +3165,14 @@ struct has_default_settings : std::false_type {};
 template <typename T>
 struct has_default_settings<T, std::void_t<decltype(T::default_settings())>>
     : std::is_same<decltype(T::default_settings()), DetectorSettings> {};
+template <typename T, typename = void>
+struct stage_clock {
+  using type = std::chrono::steady_clock;
+};
+template <typename T>
+struct stage_clock<T, std::void_t<typename T::Clock>> {
+  using type = typename T::Clock;
+};
 }  // namespace detail
 
 /// Instantiate to check a traits struct; each failing member gets its own sentence.
@@ -3223,9 +3329,11 @@ class StClassifier {
 
 namespace dlivo::dynamic {
 
-/// Counters and stage times (wall clock) of the last classify().
+/// Counters and stage times of the last classify() (wall clock unless the traits name a
+/// Clock).
 struct FrameStats {
   std::size_t points = 0, valid = 0, queries = 0;
+  std::size_t reused = 0;  ///< query voxels that kept a recent stable reading
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
@@ -3259,6 +3367,9 @@ class DynamicDetector {
     static_voxels_.set_voxel_size(s.consistency.static_voxel_size);
     memory_.clear();
     memory_.configure(s.memory);
+    DLIVO_ENSURE(s.reuse.max_age >= 0 && s.reuse.radius >= 0.0 && s.reuse.min_history >= 0.0,
+                 "DynamicDetector: reuse settings must be non-negative");
+    for (StableReadings& r : stable_) r.clear();
     const std::size_t n = Traits::kPointsPerScan;
     const auto scans = static_cast<std::size_t>(std::ceil(s.short_term.window * 10.0)) + 2;
     map_.reserve(n, scans);
@@ -3274,10 +3385,13 @@ class DynamicDetector {
     cell_state_.reserve(n);
     rep_.reserve(n);
     seeds_.reserve(n);
+    order_.reserve(n);
+    sorter_.items().reserve(n);
     members_.reserve(n);
     released_.reserve(s.queue.max_members + n);
     scc_.reserve(n);
     static_voxels_.reserve(n);
+    for (int l = 0; l <= kMaxCoarseLevels; ++l) stable_[l].reserve(n >> (2 * l));  // ~4x fewer
     has_current_ = false;
     frames_ = 0;
   }
@@ -3365,8 +3479,8 @@ class DynamicDetector {
   };
   static constexpr int kMaxCoarseLevels = 4;
 
-  using Clock = std::chrono::steady_clock;
-  static double ms(Clock::time_point a, Clock::time_point b) {
+  using Clock = typename detail::stage_clock<Traits>::type;
+  static double ms(typename Clock::time_point a, typename Clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
   }
 
@@ -3448,19 +3562,51 @@ class DynamicDetector {
     seeds_.clear();
     const int levels = downsample_ ? settings_.coarse_levels : 0;
     for (int l = levels; l >= 1; --l) read_level(scan, l, levels, cell, origin);
-    for (std::size_t c = 0; c < rep_.size(); ++c) {
+    if (downsample_) {
+      spatial_order(scan_grid_);
+    } else {
+      order_.resize(rep_.size());
+      for (std::size_t c = 0; c < rep_.size(); ++c) order_[c] = static_cast<std::uint32_t>(c);
+    }
+    for (const std::uint32_t c : order_) {
       const std::uint32_t r = rep_[c];
       if (levels > 0 && !refined(coarse_[0], r)) {
         cell_state_[c] = inherited(coarse_[0], r);  // stable, read at a coarser resolution
         continue;
       }
+      if (downsample_ && reusable(0, scan_grid_.cell_key(c), scan, r, origin)) {
+        cell_state_[c] = PointState::kStable;
+        continue;
+      }
       const PointEvaluation ev = classifier_.evaluate(
           map_, scan.points[r], map_.local_time(scan.times[r]), origin, sensor_static_);
       ++stats_.queries;
+      if (downsample_) record(0, scan_grid_.cell_key(c), ev.state);
       cell_state_[c] = ev.state;
       ++stats_.reasons[static_cast<int>(ev.reason)];
-      if (ev.state == PointState::kUnstable) seeds_.push_back(r);
     }
+    for (std::size_t c = 0; c < rep_.size(); ++c)
+      if (cell_state_[c] == PointState::kUnstable) seeds_.push_back(rep_[c]);
+  }
+
+  /// order_ = the cells of `grid` in Morton order of their keys: consecutive queries then
+  /// search neighbouring voxels of the short-term map, whose index slots and points are
+  /// still in cache (the search is bound by memory latency, not arithmetic).
+  void spatial_order(const search::PointGrid& grid) {
+    const std::size_t cells = grid.num_cells();
+    order_.resize(cells);
+    if (cells == 0) return;
+    VoxelKey lo = grid.cell_key(0);
+    for (std::size_t c = 1; c < cells; ++c) {
+      const VoxelKey& k = grid.cell_key(c);
+      lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
+    }
+    auto& items = sorter_.items();
+    items.resize(cells);
+    for (std::size_t c = 0; c < cells; ++c)
+      items[c] = {search::detail::morton_code(grid.cell_key(c), lo), static_cast<std::uint32_t>(c)};
+    sorter_.sort();
+    for (std::size_t c = 0; c < cells; ++c) order_[c] = sorter_.items()[c].payload;
   }
 
   /// One coarse level l (voxels of 2^l query voxels): read the voxels whose parent at level
@@ -3473,10 +3619,15 @@ class DynamicDetector {
     lv.state.resize(cells);
     lv.refine.assign(cells, 0);
     const CoarseLevel* parent = l < top ? &coarse_[static_cast<std::size_t>(l)] : nullptr;
-    for (std::size_t c = 0; c < cells; ++c) {
+    spatial_order(lv.grid);
+    for (const std::uint32_t c : order_) {
       const std::uint32_t r = representative(scan, lv.grid, c);
       if (parent != nullptr && !refined(*parent, r)) {
         lv.state[c] = inherited(*parent, r);
+        continue;
+      }
+      if (reusable(l, lv.grid.cell_key(c), scan, r, origin)) {
+        lv.state[c] = PointState::kStable;
         continue;
       }
       lv.state[c] = classifier_
@@ -3484,6 +3635,7 @@ class DynamicDetector {
                                   sensor_static_)
                         .state;
       ++stats_.queries;
+      record(l, lv.grid.cell_key(c), lv.state[c]);
     }
     for (std::size_t c = 0; c < cells; ++c) {
       if (lv.state[c] == PointState::kStable) continue;
@@ -3495,6 +3647,25 @@ class DynamicDetector {
             if (nb >= 0) lv.refine[static_cast<std::size_t>(nb)] = 1;
           }
     }
+  }
+
+  /// Whether query voxel `key` of level l (0: query_voxel) may keep its recent stable reading
+  /// for query point r: it read stable at a full evaluation within reuse.max_age frames, and
+  /// r's place was already occupied reuse.min_history ago (a mover entering the voxel is not).
+  bool reusable(int l, const VoxelKey& key, const ScanView& scan, std::uint32_t r,
+                const Eigen::Vector3f& origin) {
+    const StableReuseSettings& s = settings_.reuse;
+    if (s.max_age <= 0 || !stable_[l].fresh(key, frames_, s.max_age)) return false;
+    const Eigen::Vector3f& p = scan.points[r];
+    const auto radius = static_cast<float>(
+        std::max(s.radius, s.radius_per_metre * static_cast<double>((p - origin).norm())));
+    const float before = map_.local_time(scan.times[r]) - static_cast<float>(s.min_history);
+    if (!map_.occupied_before(p, radius, before)) return false;
+    ++stats_.reused;
+    return true;
+  }
+  void record(int l, const VoxelKey& key, PointState state) {
+    if (settings_.reuse.max_age > 0) stable_[l].record(key, frames_, state == PointState::kStable);
   }
 
   /// Whether the level voxel holding point i is refined, and the state it passes down if not.
@@ -3610,7 +3781,10 @@ class DynamicDetector {
       if (evidence_static_[i]) static_voxels_.mark(scan.points[i], t_now_);
     for (const ReleasedPoint& r : released_)
       if (r.fate == Fate::kStatic) static_voxels_.mark(r.p, map_.local_time(r.t));
-    if (++frames_ % 10 == 0) static_voxels_.prune(t_now_ - 4.0f);  // unmarked for 32+ frames
+    if (++frames_ % 10 == 0) {
+      static_voxels_.prune(t_now_ - 4.0f);  // unmarked for 32+ frames
+      for (StableReadings& r : stable_) r.prune(frames_, settings_.reuse.max_age);
+    }
   }
 
   static constexpr float kMaxCoordinate = 4.0e4f;  ///< [m]
@@ -3622,11 +3796,13 @@ class DynamicDetector {
   SpatialConsistencyCheck scc_;
   RecentVoxels static_voxels_;  ///< voxels labelled static, per frame
   MoverMemory memory_;
+  StableReadings stable_[kMaxCoarseLevels + 1];  ///< recent stable readings, per level
   search::PointGrid scan_grid_;
   CoarseLevel coarse_[kMaxCoarseLevels];
   std::vector<std::uint8_t> valid_, evidence_static_;
   std::vector<PointState> cell_state_;
-  std::vector<std::uint32_t> rep_, seeds_;
+  std::vector<std::uint32_t> rep_, seeds_, order_;
+  search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;
   FrameStats stats_;

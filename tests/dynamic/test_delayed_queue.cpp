@@ -109,6 +109,34 @@ TEST_CASE("a full queue discards its oldest entries first") {
   CHECK(released.size() == 11);
 }
 
+TEST_CASE("a queue kept full by many arrivals stays within its capacities, oldest out first") {
+  // Dense scans keep a queue full for many frames; every arrival must discard only what it
+  // needs, and the live content must never exceed the capacities.
+  DelayedQueueSettings s;
+  s.max_entries = 100;
+  s.max_members = 250;
+  DelayedQueue q(s);
+  std::vector<ReleasedPoint> released;
+  std::uint64_t expected_next_discarded = 0;
+  for (std::uint64_t i = 0; i < 5000; ++i) {
+    const auto m = members(static_cast<std::uint32_t>(i), 1 + static_cast<int>(i % 4));
+    released.clear();
+    REQUIRE(q.push(entry(i, 0), m.data(), m.size(), released));
+    CHECK(q.size() <= s.max_entries);
+    CHECK(q.num_members() <= s.max_members);
+    for (const ReleasedPoint& r : released) {
+      CHECK(r.fate == Fate::kDiscarded);
+      CHECK(r.scan_id >= expected_next_discarded);  // in arrival order
+      expected_next_discarded = r.scan_id;
+    }
+  }
+  // Just full: the newest entries are all still there.
+  std::uint64_t newest = 0;
+  q.for_each([&](const PendingEntry& e, const PendingMember*) { newest = e.scan_id; });
+  CHECK(newest == 4999);
+  CHECK(q.num_members() > s.max_members - 4);
+}
+
 TEST_CASE("correcting a scan moves its queued entries, flushing discards all") {
   DelayedQueue q;
   std::vector<ReleasedPoint> released;

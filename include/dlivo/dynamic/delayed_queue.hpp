@@ -5,7 +5,10 @@
 //
 // Entries and members live in two flat arrays in arrival order; each frame compacts the
 // survivors in place. Capacities are fixed by the settings and reserved up front, so the queue
-// never allocates after construction; when full, the oldest entries are discarded first.
+// never allocates after construction; when full, the oldest entries are discarded first. The
+// arrays are reserved half again as large as the capacities: entries discarded to make room
+// leave a dead prefix, and the slack lets it be dropped once per half-capacity of arrivals
+// instead of once per arrival (which made a full queue quadratic on dense scans).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -56,8 +59,8 @@ class DelayedQueue {
     settings_ = settings;
     entries_.clear();
     members_.clear();
-    entries_.reserve(settings.max_entries);
-    members_.reserve(settings.max_members);
+    entries_.reserve(slack(settings.max_entries));
+    members_.reserve(slack(settings.max_members));
     head_ = 0;
     member_head_ = 0;
   }
@@ -82,7 +85,8 @@ class DelayedQueue {
     // discarded prefix if the arrays have no room left at their ends.
     while (size() + 1 > settings_.max_entries || num_members() + n > settings_.max_members)
       discard_front(released);
-    if (entries_.size() + 1 > settings_.max_entries || members_.size() + n > settings_.max_members)
+    if (entries_.size() + 1 > slack(settings_.max_entries) ||
+        members_.size() + n > slack(settings_.max_members))
       compact_front();
     PendingEntry e = entry;
     e.retries = 0;
@@ -163,6 +167,9 @@ class DelayedQueue {
   }
 
  private:
+  /// Physical room of an array holding at most `capacity` live items.
+  static std::size_t slack(std::size_t capacity) { return capacity + capacity / 2 + 1; }
+
   static void release(std::uint64_t scan_id, const PendingMember& m, Fate fate,
                       std::vector<ReleasedPoint>& out) {
     out.push_back({scan_id, m.index, fate, m.p, m.t});

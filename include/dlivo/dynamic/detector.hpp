@@ -33,13 +33,17 @@
 #include <dlivo/dynamic/settings.hpp>
 #include <dlivo/dynamic/short_term_map.hpp>
 #include <dlivo/dynamic/st_classifier.hpp>
+#include <dlivo/dynamic/stable_readings.hpp>
+#include <dlivo/search/detail/morton.hpp>
 #include <dlivo/search/point_grid.hpp>
 
 namespace dlivo::dynamic {
 
-/// Counters and stage times (wall clock) of the last classify().
+/// Counters and stage times of the last classify() (wall clock unless the traits name a
+/// Clock).
 struct FrameStats {
   std::size_t points = 0, valid = 0, queries = 0;
+  std::size_t reused = 0;  ///< query voxels that kept a recent stable reading
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
@@ -73,6 +77,9 @@ class DynamicDetector {
     static_voxels_.set_voxel_size(s.consistency.static_voxel_size);
     memory_.clear();
     memory_.configure(s.memory);
+    DLIVO_ENSURE(s.reuse.max_age >= 0 && s.reuse.radius >= 0.0 && s.reuse.min_history >= 0.0,
+                 "DynamicDetector: reuse settings must be non-negative");
+    for (StableReadings& r : stable_) r.clear();
     const std::size_t n = Traits::kPointsPerScan;
     const auto scans = static_cast<std::size_t>(std::ceil(s.short_term.window * 10.0)) + 2;
     map_.reserve(n, scans);
@@ -88,10 +95,13 @@ class DynamicDetector {
     cell_state_.reserve(n);
     rep_.reserve(n);
     seeds_.reserve(n);
+    order_.reserve(n);
+    sorter_.items().reserve(n);
     members_.reserve(n);
     released_.reserve(s.queue.max_members + n);
     scc_.reserve(n);
     static_voxels_.reserve(n);
+    for (int l = 0; l <= kMaxCoarseLevels; ++l) stable_[l].reserve(n >> (2 * l));  // ~4x fewer
     has_current_ = false;
     frames_ = 0;
   }
@@ -179,8 +189,8 @@ class DynamicDetector {
   };
   static constexpr int kMaxCoarseLevels = 4;
 
-  using Clock = std::chrono::steady_clock;
-  static double ms(Clock::time_point a, Clock::time_point b) {
+  using Clock = typename detail::stage_clock<Traits>::type;
+  static double ms(typename Clock::time_point a, typename Clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
   }
 
@@ -262,19 +272,51 @@ class DynamicDetector {
     seeds_.clear();
     const int levels = downsample_ ? settings_.coarse_levels : 0;
     for (int l = levels; l >= 1; --l) read_level(scan, l, levels, cell, origin);
-    for (std::size_t c = 0; c < rep_.size(); ++c) {
+    if (downsample_) {
+      spatial_order(scan_grid_);
+    } else {
+      order_.resize(rep_.size());
+      for (std::size_t c = 0; c < rep_.size(); ++c) order_[c] = static_cast<std::uint32_t>(c);
+    }
+    for (const std::uint32_t c : order_) {
       const std::uint32_t r = rep_[c];
       if (levels > 0 && !refined(coarse_[0], r)) {
         cell_state_[c] = inherited(coarse_[0], r);  // stable, read at a coarser resolution
         continue;
       }
+      if (downsample_ && reusable(0, scan_grid_.cell_key(c), scan, r, origin)) {
+        cell_state_[c] = PointState::kStable;
+        continue;
+      }
       const PointEvaluation ev = classifier_.evaluate(
           map_, scan.points[r], map_.local_time(scan.times[r]), origin, sensor_static_);
       ++stats_.queries;
+      if (downsample_) record(0, scan_grid_.cell_key(c), ev.state);
       cell_state_[c] = ev.state;
       ++stats_.reasons[static_cast<int>(ev.reason)];
-      if (ev.state == PointState::kUnstable) seeds_.push_back(r);
     }
+    for (std::size_t c = 0; c < rep_.size(); ++c)
+      if (cell_state_[c] == PointState::kUnstable) seeds_.push_back(rep_[c]);
+  }
+
+  /// order_ = the cells of `grid` in Morton order of their keys: consecutive queries then
+  /// search neighbouring voxels of the short-term map, whose index slots and points are
+  /// still in cache (the search is bound by memory latency, not arithmetic).
+  void spatial_order(const search::PointGrid& grid) {
+    const std::size_t cells = grid.num_cells();
+    order_.resize(cells);
+    if (cells == 0) return;
+    VoxelKey lo = grid.cell_key(0);
+    for (std::size_t c = 1; c < cells; ++c) {
+      const VoxelKey& k = grid.cell_key(c);
+      lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
+    }
+    auto& items = sorter_.items();
+    items.resize(cells);
+    for (std::size_t c = 0; c < cells; ++c)
+      items[c] = {search::detail::morton_code(grid.cell_key(c), lo), static_cast<std::uint32_t>(c)};
+    sorter_.sort();
+    for (std::size_t c = 0; c < cells; ++c) order_[c] = sorter_.items()[c].payload;
   }
 
   /// One coarse level l (voxels of 2^l query voxels): read the voxels whose parent at level
@@ -287,10 +329,15 @@ class DynamicDetector {
     lv.state.resize(cells);
     lv.refine.assign(cells, 0);
     const CoarseLevel* parent = l < top ? &coarse_[static_cast<std::size_t>(l)] : nullptr;
-    for (std::size_t c = 0; c < cells; ++c) {
+    spatial_order(lv.grid);
+    for (const std::uint32_t c : order_) {
       const std::uint32_t r = representative(scan, lv.grid, c);
       if (parent != nullptr && !refined(*parent, r)) {
         lv.state[c] = inherited(*parent, r);
+        continue;
+      }
+      if (reusable(l, lv.grid.cell_key(c), scan, r, origin)) {
+        lv.state[c] = PointState::kStable;
         continue;
       }
       lv.state[c] = classifier_
@@ -298,6 +345,7 @@ class DynamicDetector {
                                   sensor_static_)
                         .state;
       ++stats_.queries;
+      record(l, lv.grid.cell_key(c), lv.state[c]);
     }
     for (std::size_t c = 0; c < cells; ++c) {
       if (lv.state[c] == PointState::kStable) continue;
@@ -309,6 +357,25 @@ class DynamicDetector {
             if (nb >= 0) lv.refine[static_cast<std::size_t>(nb)] = 1;
           }
     }
+  }
+
+  /// Whether query voxel `key` of level l (0: query_voxel) may keep its recent stable reading
+  /// for query point r: it read stable at a full evaluation within reuse.max_age frames, and
+  /// r's place was already occupied reuse.min_history ago (a mover entering the voxel is not).
+  bool reusable(int l, const VoxelKey& key, const ScanView& scan, std::uint32_t r,
+                const Eigen::Vector3f& origin) {
+    const StableReuseSettings& s = settings_.reuse;
+    if (s.max_age <= 0 || !stable_[l].fresh(key, frames_, s.max_age)) return false;
+    const Eigen::Vector3f& p = scan.points[r];
+    const auto radius = static_cast<float>(
+        std::max(s.radius, s.radius_per_metre * static_cast<double>((p - origin).norm())));
+    const float before = map_.local_time(scan.times[r]) - static_cast<float>(s.min_history);
+    if (!map_.occupied_before(p, radius, before)) return false;
+    ++stats_.reused;
+    return true;
+  }
+  void record(int l, const VoxelKey& key, PointState state) {
+    if (settings_.reuse.max_age > 0) stable_[l].record(key, frames_, state == PointState::kStable);
   }
 
   /// Whether the level voxel holding point i is refined, and the state it passes down if not.
@@ -424,7 +491,10 @@ class DynamicDetector {
       if (evidence_static_[i]) static_voxels_.mark(scan.points[i], t_now_);
     for (const ReleasedPoint& r : released_)
       if (r.fate == Fate::kStatic) static_voxels_.mark(r.p, map_.local_time(r.t));
-    if (++frames_ % 10 == 0) static_voxels_.prune(t_now_ - 4.0f);  // unmarked for 32+ frames
+    if (++frames_ % 10 == 0) {
+      static_voxels_.prune(t_now_ - 4.0f);  // unmarked for 32+ frames
+      for (StableReadings& r : stable_) r.prune(frames_, settings_.reuse.max_age);
+    }
   }
 
   static constexpr float kMaxCoordinate = 4.0e4f;  ///< [m]
@@ -436,11 +506,13 @@ class DynamicDetector {
   SpatialConsistencyCheck scc_;
   RecentVoxels static_voxels_;  ///< voxels labelled static, per frame
   MoverMemory memory_;
+  StableReadings stable_[kMaxCoarseLevels + 1];  ///< recent stable readings, per level
   search::PointGrid scan_grid_;
   CoarseLevel coarse_[kMaxCoarseLevels];
   std::vector<std::uint8_t> valid_, evidence_static_;
   std::vector<PointState> cell_state_;
-  std::vector<std::uint32_t> rep_, seeds_;
+  std::vector<std::uint32_t> rep_, seeds_, order_;
+  search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;
   FrameStats stats_;

@@ -3,6 +3,7 @@
 // traits struct must provide.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <type_traits>
 
@@ -12,6 +13,8 @@ namespace dlivo::dynamic {
 
 /// The paper's defaults for a 32-beam spinning LiDAR. A sensor's traits may derive from it and
 /// override any member, e.g. `static DetectorSettings default_settings()` with a longer window.
+/// An optional `using Clock = ...;` (a std::chrono clock) sets the clock of the stage times in
+/// FrameStats (wall clock by default; benchmarks on a shared machine use a CPU-time clock).
 struct DefaultDetectorTraits {
   using Scalar = float;                                 ///< S-T covariance and eigen solver
   static constexpr std::size_t kPointsPerScan = 32768;  ///< an OS1-32 sweep (32 x 1024)
@@ -33,6 +36,14 @@ struct has_default_settings : std::false_type {};
 template <typename T>
 struct has_default_settings<T, std::void_t<decltype(T::default_settings())>>
     : std::is_same<decltype(T::default_settings()), DetectorSettings> {};
+template <typename T, typename = void>
+struct stage_clock {
+  using type = std::chrono::steady_clock;
+};
+template <typename T>
+struct stage_clock<T, std::void_t<typename T::Clock>> {
+  using type = typename T::Clock;
+};
 }  // namespace detail
 
 /// Instantiate to check a traits struct; each failing member gets its own sentence.

@@ -7,6 +7,7 @@
 #include <dlivo/dynamic/mover_memory.hpp>
 #include <dlivo/dynamic/short_term_map.hpp>
 #include <dlivo/dynamic/st_normal.hpp>
+#include <dlivo/dynamic/stable_readings.hpp>
 #include <dlivo/dynamic/temporal_bins.hpp>
 
 namespace dlivo::dynamic {
@@ -40,6 +41,10 @@ struct DetectorSettings {
   bool stop_at_threshold = true;
   /// All scan origins of the window within this distance: the sensor counts as fixed [m].
   double sensor_static_tolerance = 0.02;
+
+  /// Reuse of recent stable readings at the coarsest level (stable_readings.hpp); with
+  /// reuse.max_age = 0 every query voxel is read at every frame.
+  StableReuseSettings reuse;
 
   ShortTermMapSettings short_term;
   NeighbourhoodRules neighbourhood;

@@ -99,23 +99,17 @@ class ShortTermMap {
   /// place was already occupied then. Label-free evidence of static structure.
   bool occupied_before(const Eigen::Vector3f& p, float radius, float t) const {
     const float inv = grid_.inv_voxel_size();
+    const VoxelKey own = search::voxel_of(p.x(), p.y(), p.z(), inv);
+    const float r2 = radius * radius;
+    // p's own voxel first: on occupied structure the answer is almost always found there.
+    if (occupied_in(own, p, r2, t)) return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
-    const float r2 = radius * radius;
     for (std::int32_t z = lo.z; z <= hi.z; ++z)
       for (std::int32_t y = lo.y; y <= hi.y; ++y)
         for (std::int32_t x = lo.x; x <= hi.x; ++x) {
-          const auto* v = grid_.find({x, y, z});
-          if (v == nullptr) continue;
-          const search::TimedPoint* b = grid_.block(*v);
-          const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
-          // Points are in time order: stop at the first one newer than t.
-          for (std::uint32_t i = 0; i < v->size; ++i) {
-            const search::TimedPoint& q = b[(v->head + i) & mask];
-            if (q.t > t) break;
-            const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
-            if (dx * dx + dy * dy + dz * dz <= r2) return true;
-          }
+          const VoxelKey k{x, y, z};
+          if (k != own && occupied_in(k, p, r2, t)) return true;
         }
     return false;
   }
@@ -184,6 +178,22 @@ class ShortTermMap {
   }
 
   void push_newest() { grid_.insert_batch(newest_.data(), newest_.size()); }
+
+  /// Whether voxel k holds a point taken at or before t within sqrt(r2) of p.
+  bool occupied_in(const VoxelKey& k, const Eigen::Vector3f& p, float r2, float t) const {
+    const auto* v = grid_.find(k);
+    if (v == nullptr) return false;
+    const search::TimedPoint* b = grid_.block(*v);
+    const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
+    // Points are in time order: stop at the first one newer than t.
+    for (std::uint32_t i = 0; i < v->size; ++i) {
+      const search::TimedPoint& q = b[(v->head + i) & mask];
+      if (q.t > t) break;
+      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+      if (dx * dx + dy * dy + dz * dz <= r2) return true;
+    }
+    return false;
+  }
 
   ShortTermMapSettings settings_;
   search::TimedVoxelGrid grid_;
