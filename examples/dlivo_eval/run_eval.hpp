@@ -32,7 +32,9 @@ struct MapPart {
   dlivo::eval::VoxelMetrics metrics;
   double voxel_size = 0.1;    ///< [m]
   double grid_offset = 0.25;  ///< [voxels]
-  bool aligned = false;       ///< moved by the trajectory alignment before voxelising
+  /// moved before voxelising by the alignment of the whole poses (eval/pose_alignment.hpp;
+  /// the ATE's position-only alignment leaves the rotation about a straight path free)
+  bool aligned = false;
   std::size_t map_points = 0;
   std::size_t gt_points = 0;
 };
@@ -129,7 +131,7 @@ inline RunReport evaluate_run(const fs::path& run_dir, const fs::path& seq_dir,
       part.end_to_start = *rep.est_end_to_start;
       const auto& pr = part.ate.pairs;
       part.gt_end_to_start = (ref[pr.ref.back()].p - ref[pr.ref.front()].p).norm();
-      alignment = part.ate.alignment;
+      if (ate_settings.align) alignment = dlivo::eval::align_poses(ref, est, part.ate.pairs);
       rep.trajectory = part;
     }
   }

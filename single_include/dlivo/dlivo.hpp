@@ -3256,9 +3256,11 @@ class StClassifier {
             : 0;
   }
 
-  /// Classify q taken at t_query (map clock) by a sensor at `origin`. With time_delayed off,
-  /// failed validity rules and untrusted readings give kStable instead of kUnknown (the
-  /// paper's "w/o TD": classify at once from the neighbours there are).
+  /// Classify q taken at t_query (map clock) by a sensor at `origin`. With time_delayed off
+  /// (the paper's "w/o TD") nothing is unknown: a point whose neighbourhood fails the validity
+  /// rules, or whose reading is not trusted (ambiguous, grazing), is classified at once by the
+  /// temporal component of the normal it has, stable when there are too few neighbours to
+  /// fit one.
   PointEvaluation evaluate(const ShortTermMap& map, const Eigen::Vector3f& q, float t_query,
                            const Eigen::Vector3f& origin, bool sensor_static) {
     PointEvaluation ev;
@@ -3303,15 +3305,22 @@ class StClassifier {
         ev.reason = Reason::kUnstable;
         break;
       case StReading::kAmbiguous:
-        ev.state = td ? PointState::kUnknown : PointState::kStable;
+        ev.state = td ? PointState::kUnknown : read_at_once(normal);
         ev.reason = Reason::kAmbiguous;
         break;
       case StReading::kGrazing:
-        ev.state = td ? PointState::kUnknown : PointState::kStable;
+        ev.state = td ? PointState::kUnknown : PointState::kUnstable;  // n_t is above tau
         ev.reason = Reason::kGrazing;
         break;
     }
     return ev;
+  }
+
+  /// The state an untrusted reading gets without TD: its selected normal's |n_t| alone.
+  PointState read_at_once(const StNormal<Scalar>& normal) const {
+    return normal.nt() > static_cast<Scalar>(settings_.st_normal.unstable_threshold)
+               ? PointState::kUnstable
+               : PointState::kStable;
   }
 
   /// The neighbours of the last evaluate() (sorted by distance).
@@ -4184,6 +4193,45 @@ inline LabelMetrics label_metrics(const LabelCounts& c) {
 
 }  // namespace dlivo::eval
 // ---- end dlivo/eval/label_metrics.hpp ----
+// ---- begin dlivo/eval/pose_alignment.hpp ----
+// Rigid alignment of an estimated trajectory to a reference using whole poses (positions and
+// orientations), for scoring maps built in the estimate's frame.
+//
+// The ATE aligns positions only (the field's convention, as evo does). For a map that is not
+// enough: on a nearly straight path the positions barely fix the rotation about the path, and
+// a rotation of a few degrees about a 600 m line moves the map's far points by metres. Each
+// pose contributes its position and the tips of its unit axes (p + R e_x, p + R e_y,
+// p + R e_z), so the orientations fix what the positions leave free.
+
+#include <Eigen/Core>
+#include <vector>
+
+
+namespace dlivo::eval {
+
+/// SE(3) (no scale) alignment taking est's poses onto ref's, over the matched pairs.
+inline Similarity align_poses(const std::vector<StampedPose>& ref,
+                              const std::vector<StampedPose>& est, const PosePairs& pairs,
+                              double axis_length = 1.0) {
+  DLIVO_ENSURE(pairs.size() > 0, "align_poses: no pose pairs");
+  DLIVO_ENSURE(axis_length > 0.0, "align_poses: axis_length must be positive");
+  const auto n = static_cast<Eigen::Index>(pairs.size());
+  Eigen::Matrix3Xd x(3, 4 * n), y(3, 4 * n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Isometry3d a = est[pairs.est[static_cast<std::size_t>(k)]].isometry();
+    const Eigen::Isometry3d b = ref[pairs.ref[static_cast<std::size_t>(k)]].isometry();
+    x.col(4 * k) = a.translation();
+    y.col(4 * k) = b.translation();
+    for (int axis = 0; axis < 3; ++axis) {
+      x.col(4 * k + 1 + axis) = a * (axis_length * Eigen::Vector3d::Unit(axis));
+      y.col(4 * k + 1 + axis) = b * (axis_length * Eigen::Vector3d::Unit(axis));
+    }
+  }
+  return umeyama(x, y, false);
+}
+
+}  // namespace dlivo::eval
+// ---- end dlivo/eval/pose_alignment.hpp ----
 // ---- begin dlivo/eval/voxel_metrics.hpp ----
 // Map cleanliness against a ground-truth static cloud on a voxel grid: SRR (share of the
 // static scene the map lost) and RNR (share of the map that is not static scene).

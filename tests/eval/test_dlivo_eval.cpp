@@ -61,6 +61,7 @@ void make_folders(const fs::path& seq, const fs::path& run_dir, const Eigen::Iso
     gt.push_back(p);
     dlivo::StampedPose e = p;
     e.p = T_gt_est.inverse() * p.p;
+    e.q = Eigen::Quaterniond(T_gt_est.inverse().linear() * p.q.toRotationMatrix());
     if (i == 40) e.p += Eigen::Vector3d(0.3, 0.4, 0);  // 0.5 m of drift at the end
     est.push_back(e);
   }

@@ -67,9 +67,11 @@ class StClassifier {
             : 0;
   }
 
-  /// Classify q taken at t_query (map clock) by a sensor at `origin`. With time_delayed off,
-  /// failed validity rules and untrusted readings give kStable instead of kUnknown (the
-  /// paper's "w/o TD": classify at once from the neighbours there are).
+  /// Classify q taken at t_query (map clock) by a sensor at `origin`. With time_delayed off
+  /// (the paper's "w/o TD") nothing is unknown: a point whose neighbourhood fails the validity
+  /// rules, or whose reading is not trusted (ambiguous, grazing), is classified at once by the
+  /// temporal component of the normal it has, stable when there are too few neighbours to
+  /// fit one.
   PointEvaluation evaluate(const ShortTermMap& map, const Eigen::Vector3f& q, float t_query,
                            const Eigen::Vector3f& origin, bool sensor_static) {
     PointEvaluation ev;
@@ -114,15 +116,22 @@ class StClassifier {
         ev.reason = Reason::kUnstable;
         break;
       case StReading::kAmbiguous:
-        ev.state = td ? PointState::kUnknown : PointState::kStable;
+        ev.state = td ? PointState::kUnknown : read_at_once(normal);
         ev.reason = Reason::kAmbiguous;
         break;
       case StReading::kGrazing:
-        ev.state = td ? PointState::kUnknown : PointState::kStable;
+        ev.state = td ? PointState::kUnknown : PointState::kUnstable;  // n_t is above tau
         ev.reason = Reason::kGrazing;
         break;
     }
     return ev;
+  }
+
+  /// The state an untrusted reading gets without TD: its selected normal's |n_t| alone.
+  PointState read_at_once(const StNormal<Scalar>& normal) const {
+    return normal.nt() > static_cast<Scalar>(settings_.st_normal.unstable_threshold)
+               ? PointState::kUnstable
+               : PointState::kStable;
   }
 
   /// The neighbours of the last evaluate() (sorted by distance).
