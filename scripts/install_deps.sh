@@ -5,6 +5,7 @@ SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 packages=(
   build-essential cmake ninja-build git clang-format python3 python3-numpy
+  python3-matplotlib                                       # scripts/results.py figures
   libeigen3-dev libnanoflann-dev                           # the core
   doctest-dev libbenchmark-dev                             # tests and benchmarks
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev          # the tools
