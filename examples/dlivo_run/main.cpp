@@ -182,6 +182,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   summary.finish(pipeline, outputs, wall_s, interrupted);
   summary.write_json(fs::path(o.out) / "summary.json");
   if (!o.quiet) summary.print(std::cout);
+  summary.print_warnings(stderr);
   return interrupted ? 130 : 0;
 }
 

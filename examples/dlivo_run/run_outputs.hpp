@@ -16,6 +16,8 @@
 #include <dlivo/io/tum.hpp>
 #include <dlivo/pipeline/frame_result.hpp>
 
+#include "resident_memory.hpp"
+
 namespace dlivo_run {
 
 namespace fs = std::filesystem;
@@ -34,7 +36,7 @@ class RunOutputs {
     DLIVO_ENSURE(timing_.good(), (dir_ / "timing.csv").string() + ": cannot open for writing");
     timing_ << "scan_stamp_ns";
     for (const char* name : dlivo::pipeline::kStageNames) timing_ << ',' << name << "_ms";
-    timing_ << ",total_ms\n";
+    timing_ << ",total_ms,rss_mib\n";
     timing_.flush();
   }
 
@@ -52,7 +54,7 @@ class RunOutputs {
     map_.flush();
     timing_ << frame.start_ns;
     for (double ms : timing.ms) timing_ << ',' << ms;
-    timing_ << ',' << timing.total() << '\n';
+    timing_ << ',' << timing.total() << ',' << resident_mib() << '\n';
     timing_.flush();
     ++frames_;
   }

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <dlivo/pipeline/stage_timing.hpp>
 #include <dlivo/version.hpp>
 
+#include "resident_memory.hpp"
 #include "run_outputs.hpp"
 
 namespace dlivo_run {
@@ -39,6 +41,7 @@ class Summary {
 
   void add_frame(const dlivo::pipeline::FrameResult& f, const dlivo::pipeline::FrameTiming& t) {
     ++frames_;
+    peak_rss_mib_ = std::max(peak_rss_mib_, resident_mib());
     if (f.has_pose) {
       ++posed_;
       if (first_stamp_ < 0) first_stamp_ = f.end_ns;
@@ -111,7 +114,12 @@ class Summary {
       os << buf;
     }
     os << "\n";
-    for (const auto& w : warnings_) os << "  warning: " << w << "\n";
+    if (!warnings_.empty()) os << "  warnings      " << warnings_.size() << " (on stderr)\n";
+  }
+
+  /// The warnings on stderr, one line each (also with --quiet: faults are never silent).
+  void print_warnings(std::FILE* f) const {
+    for (const auto& w : warnings_) std::fprintf(f, "dlivo_run: warning: %s\n", w.c_str());
   }
 
   nlohmann::json& json() { return json_; }
@@ -132,6 +140,7 @@ class Summary {
   dlivo::pipeline::FrameCounts last_counts_;
   std::vector<std::string> warnings_;
   bool warned_no_time_ = false;
+  double peak_rss_mib_ = 0.0;
   nlohmann::json json_;
 };
 
@@ -148,20 +157,29 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
   timing["total"] = median(total_ms_);
   if (nan_points_ > 0)
     warnings_.push_back(std::to_string(nan_points_) + " non-finite points were skipped");
-  if (const auto* est = pipeline.estimator()) {
-    const auto& h = est->health();
-    if (h.imu_gaps > 0)
-      warnings_.push_back(std::to_string(h.imu_gaps) + " IMU gaps (longest " +
-                          std::to_string(h.longest_imu_gap) + " s)");
-    if (h.imu_rejected > 0)
-      warnings_.push_back(std::to_string(h.imu_rejected) +
-                          " IMU samples rejected (out of order, duplicated or not finite)");
-    if (h.skipped_updates > 0)
-      warnings_.push_back(std::to_string(h.skipped_updates) +
-                          " scans had too few matches for an update (IMU only)");
-    if (!h.static_start)
-      warnings_.push_back("the sensor was not at rest at the start: initialisation is approximate");
-  }
+  // Every fault the run met, named (pipeline/frame_result.hpp health_warnings).
+  const dlivo::pipeline::PipelineHealth health = pipeline.health();
+  for (const std::string& w : dlivo::pipeline::health_warnings(health)) warnings_.push_back(w);
+  const auto& h = health.estimator;
+  nlohmann::json health_json = {
+      {"imu_gaps", h.imu_gaps},
+      {"longest_imu_gap_s", h.longest_imu_gap},
+      {"imu_rejected", h.imu_rejected},
+      {"lidar_gaps", h.lidar_gaps},
+      {"longest_lidar_gap_s", h.longest_lidar_gap},
+      {"scans_rejected", h.scans_rejected},
+      {"empty_scans", h.empty_scans},
+      {"nonfinite_points", h.nonfinite_points},
+      {"skipped_updates", h.skipped_updates},
+      {"inconsistent_scans", h.inconsistent_scans},
+      {"divergences", h.divergences},
+      {"restarts", h.restarts},
+      {"map_resets", h.map_resets},
+      {"last_divergence", h.last_divergence},
+      {"camera_gaps", health.camera_gaps},
+      {"longest_camera_gap_s", health.longest_camera_gap},
+      {"peak_rss_mib", peak_rss_mib_},
+  };
   json_ = {
       {"dlivo_version", dlivo::kVersion},
       {"input", input_.string()},
@@ -190,6 +208,7 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"sequence_seconds", sequence_s},
       {"realtime_factor", wall_s > 0 ? sequence_s / wall_s : 0.0},
       {"timing_ms_median", timing},
+      {"health", health_json},
       {"warnings", warnings_},
   };
 }

@@ -19,6 +19,7 @@
 #include <dlivo/io/sequence.hpp>
 #include <dlivo/io/tum.hpp>
 #include <dlivo/sim.hpp>
+#include <dlivo/sim/faults.hpp>
 
 #include "dlivo_sim/scene_json.hpp"
 
@@ -52,8 +53,11 @@ inline std::vector<dlivo::StampedPose> imu_rate_poses(
   return poses;
 }
 
-/// Generates the sequence of `spec` into `out_dir`; returns the one-line summary.
-inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs::path& out_dir) {
+/// Generates the sequence of `spec` into `out_dir`, with the sensor faults of `fault` in the
+/// recorded streams (gt/ keeps the clean truth of every scan); returns the one-line summary.
+inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs::path& out_dir,
+                                  const dlivo::sim::FaultSpec& fault = {}) {
+  DLIVO_ENSURE(fault.ordered(), "write_sequence: a sequence folder needs increasing stamps");
   const auto start = std::chrono::steady_clock::now();
   dlivo::sim::Generator gen(spec);
   dlivo::io::SequenceWriter writer(out_dir, gen.calibration());
@@ -61,10 +65,12 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
   fs::create_directories(gt / "instances");
 
   const auto& imu = gen.imu();
+  const std::vector<dlivo::ImuSample> recorded =
+      dlivo::sim::faulty_imu(imu.noisy, spec.t0_ns, fault);
   std::size_t imu_next = 0;
   auto add_imu_until = [&](dlivo::TimeNs stamp) {
-    while (imu_next < imu.noisy.size() && imu.noisy[imu_next].stamp_ns <= stamp)
-      writer.add_imu(imu.noisy[imu_next++]);
+    while (imu_next < recorded.size() && recorded[imu_next].stamp_ns <= stamp)
+      writer.add_imu(recorded[imu_next++]);
   };
 
   // The reference maps hold what the sensor measured (noisy returns placed with the true pose
@@ -82,6 +88,16 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
   for (int k = 0; k < n; ++k) {
     gen.scan(k, scan);
     add_imu_until(scan.scan.end_ns);
+    const double t_scan = gen.seconds_of(scan.scan.start_ns);
+    if (fault.lidar_dropout.contains(t_scan)) {  // nothing recorded; the truth pose stays
+      if (gen.has_camera() && dlivo::sim::keeps_image(fault, gen.seconds_of(scan.scan.end_ns))) {
+        gen.image(k, image);
+        writer.add_image(image);
+      }
+      poses.push_back(gen.pose_at(scan.scan.end_ns));
+      continue;
+    }
+    dlivo::sim::corrupt_scan(fault, t_scan, scan);
     writer.add_scan(scan.scan);
     const std::string name = std::to_string(scan.scan.start_ns) + ".bin";
     dlivo::io::write_labels(gt / "labels" / name, scan.labels);
@@ -92,6 +108,7 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
     DLIVO_ENSURE(inst.good(), (gt / "instances" / name).string() + ": write failed");
     for (std::size_t i = 0; i < scan.labels.size(); ++i) {
       const dlivo::LidarPoint& pt = scan.scan.points[i];
+      if (!pt.p.allFinite()) continue;  // an injected bad point measured nothing
       const dlivo::TimeNs t = scan.scan.start_ns + dlivo::s_to_ns(pt.t);
       const Eigen::Vector3d p_w = gen.pose_at(t).isometry() * (T_imu_lidar * pt.p.cast<double>());
       (scan.labels[i] ? dynamic_points : static_points).add(p_w.cast<float>());
@@ -99,7 +116,7 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
     }
     total_points += scan.labels.size();
     for (auto l : scan.labels) dynamic += l;
-    if (gen.has_camera()) {
+    if (gen.has_camera() && dlivo::sim::keeps_image(fault, gen.seconds_of(scan.scan.end_ns))) {
       gen.image(k, image);
       writer.add_image(image);
     }
@@ -131,7 +148,7 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
       "IMU, %d images, GT %zu static + %zu dynamic points -> %s in %.1f s",
       spec.scene.c_str(), spec.lidar.c_str(), spec.motion.c_str(), spec.seconds,
       static_cast<unsigned long long>(spec.seed), n, mean_points, 100.0 * dyn_share,
-      imu.noisy.size(), gen.has_camera() ? n : 0, static_points.size(), dynamic_points.size(),
+      recorded.size(), gen.has_camera() ? n : 0, static_points.size(), dynamic_points.size(),
       out_dir.string().c_str(), secs);
   return summary;
 }

@@ -2,4 +2,5 @@
 #pragma once
 
 #include <dlivo/lio/estimator.hpp>
+#include <dlivo/lio/health.hpp>
 #include <dlivo/lio/point_to_plane.hpp>

@@ -4,6 +4,7 @@
 #include <dlivo/sim/actors.hpp>
 #include <dlivo/sim/bvh.hpp>
 #include <dlivo/sim/camera_render.hpp>
+#include <dlivo/sim/faults.hpp>
 #include <dlivo/sim/generator.hpp>
 #include <dlivo/sim/hit.hpp>
 #include <dlivo/sim/imu_synthesis.hpp>

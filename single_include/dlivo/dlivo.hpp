@@ -8927,6 +8927,115 @@ class ImuStream {
 
 }  // namespace dlivo::lio::detail
 // ---- end dlivo/lio/detail/imu_stream.hpp ----
+// ---- begin dlivo/lio/health.hpp ----
+// lio::EstimatorHealth: what went wrong with the estimator's input or state without stopping
+// it (IMU gaps and disorder, LiDAR dropouts, empty or corrupt scans, divergence and
+// re-initialisation), the divergence bounds, and the warnings a run reports from them.
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace dlivo::lio {
+
+/// When the filter counts as diverged, and how it restarts. A diverged filter is restarted
+/// from the last pose a scan confirmed (constant-velocity extrapolated to now) with an
+/// inflated covariance, instead of handing out poses that only get worse.
+struct DivergenceSettings {
+  bool enabled = true;
+  /// Faster than any handheld rig or road vehicle we support: a velocity state beyond it is
+  /// an integration that ran away [m/s].
+  double max_speed = 40.0;
+  /// A position standard deviation beyond this means the filter no longer knows where it is
+  /// (hours of IMU-only propagation, or a covariance blown up by bad numerics) [m].
+  double max_position_std = 50.0;
+  /// A scan is inconsistent with the map when, of its downsampled points, fewer than this
+  /// share find a plane at the predicted pose (a healthy scan in a mapped area matches far
+  /// more; the first association gate is first_association_gate) [0..1] ...
+  double min_match_share = 0.05;
+  /// ... or when its normalised innovation, sum(w r^2) / n over the residuals at the
+  /// predicted pose, exceeds this chi-square(1) bound per residual (w is the inverse residual
+  /// variance, so a consistent scan gives about 1; 9 is three sigma on average) [].
+  double max_normalised_innovation = 9.0;
+  /// Consecutive inconsistent scans (with enough points to judge) that declare divergence [].
+  int inconsistent_scans = 5;
+  /// Scans with fewer update points than this are not judged (an empty or blanked scan says
+  /// nothing about the state) [].
+  int min_points_to_judge = 100;
+  /// Standard deviations of the restart (rad, m, m/s): wide enough for the time lost since
+  /// the last good scan, narrow enough for the first association gate.
+  double restart_rotation_std = 0.05;
+  double restart_position_std = 0.3;
+  double restart_velocity_std = 1.0;
+};
+
+/// Things that went wrong but did not stop the estimator.
+struct EstimatorHealth {
+  int imu_gaps = 0;                 ///< gaps longer than max_imu_gap
+  double longest_imu_gap = 0.0;     ///< [s]
+  int imu_rejected = 0;             ///< samples out of order, duplicated or non-finite
+  int imu_lagging_scans = 0;        ///< scans ending after the last IMU sample (held input)
+  int skipped_updates = 0;          ///< scans with too few residuals (propagated only)
+  int imu_only_steps = 0;           ///< propagations without a scan (LiDAR dropout)
+  int fast_rotations = 0;           ///< stretches of gyro rate above fast_rotation_rate
+  double peak_rotation_rate = 0.0;  ///< largest gyro norm seen [rad/s]
+  int lidar_gaps = 0;               ///< gaps between scans longer than max_lidar_gap
+  double longest_lidar_gap = 0.0;   ///< from one scan's end to the next one's start [s]
+  int scans_rejected = 0;           ///< scans not after the previous one (duplicated, reordered)
+  int empty_scans = 0;              ///< scans without a single valid return
+  long nonfinite_points = 0;        ///< NaN / Inf returns dropped
+  int inconsistent_scans = 0;       ///< scans that disagreed with the map (DivergenceSettings)
+  int divergences = 0;              ///< times the filter was declared diverged
+  int restarts = 0;                 ///< re-initialisations after a divergence
+  int map_resets = 0;               ///< restarts that also began a new map (lost twice in a row)
+  std::string last_divergence;      ///< why the last divergence was declared
+  bool static_start = true;         ///< the initialisation window looked static
+  std::string init_message;         ///< what the static initialisation found
+};
+
+/// One line per fault the health records, naming it (for a run's summary and stderr).
+inline std::vector<std::string> health_warnings(const EstimatorHealth& h) {
+  std::vector<std::string> w;
+  char buf[256];
+  if (h.imu_gaps > 0) {
+    std::snprintf(buf, sizeof buf, "%d IMU gaps (longest %.3f s)", h.imu_gaps, h.longest_imu_gap);
+    w.emplace_back(buf);
+  }
+  if (h.imu_rejected > 0)
+    w.push_back(std::to_string(h.imu_rejected) +
+                " IMU samples rejected (out of order, duplicated or not finite)");
+  if (h.fast_rotations > 0) {
+    std::snprintf(buf, sizeof buf, "%d fast rotations (peak %.1f rad/s)", h.fast_rotations,
+                  h.peak_rotation_rate);
+    w.emplace_back(buf);
+  }
+  if (h.lidar_gaps > 0) {
+    std::snprintf(buf, sizeof buf, "%d LiDAR dropouts (longest %.3f s, carried on IMU)",
+                  h.lidar_gaps, h.longest_lidar_gap);
+    w.emplace_back(buf);
+  }
+  if (h.scans_rejected > 0)
+    w.push_back(std::to_string(h.scans_rejected) +
+                " scans rejected (stamp not after the previous scan: duplicated or out of order)");
+  if (h.empty_scans > 0)
+    w.push_back(std::to_string(h.empty_scans) + " empty scans (no valid return)");
+  if (h.nonfinite_points > 0)
+    w.push_back(std::to_string(h.nonfinite_points) + " non-finite (NaN / Inf) points dropped");
+  if (h.skipped_updates > 0)
+    w.push_back(std::to_string(h.skipped_updates) +
+                " scans had too few matches for an update (IMU only)");
+  if (h.divergences > 0)
+    w.push_back("filter diverged " + std::to_string(h.divergences) +
+                " times (last: " + h.last_divergence + "), restarted " +
+                std::to_string(h.restarts) + " times from the last good pose" +
+                (h.map_resets > 0 ? ", " + std::to_string(h.map_resets) + " with a new map" : ""));
+  if (!h.static_start)
+    w.emplace_back("the sensor was not at rest at the start: initialisation is approximate");
+  return w;
+}
+
+}  // namespace dlivo::lio
+// ---- end dlivo/lio/health.hpp ----
 // ---- begin dlivo/lio/point_to_plane.hpp ----
 // Point-to-plane residuals of scan points against the long-term map, their analytic pose
 // Jacobians and the weighted normal equations the iterated filter update consumes.
@@ -9659,6 +9768,12 @@ struct EstimatorSettings {
   /// gives poses sooner (the filter refines the bias while the scans hold the rotation).
   imu::StaticInitSettings init{0.1};
   double max_imu_gap = 0.05;  ///< larger gaps between IMU samples are reported [s]
+  /// Larger gaps from one scan's end to the next one's start are reported as dropouts [s].
+  double max_lidar_gap = 0.25;
+  /// Gyro rates above this are reported as a fast rotation (motion blur in the scans, the
+  /// IMU's own range for cheap parts) [rad/s].
+  double fast_rotation_rate = 5.0;
+  DivergenceSettings divergence;  ///< divergence checks and the restart after one
   /// Without scans the IMU buffer is propagated on IMU only once it spans more than this [s].
   double max_imu_buffer = 2.0;
   /// Initial standard deviations of the error state (rad, m, m/s, rad/s, m/s^2, rad).
@@ -9696,18 +9811,11 @@ struct UpdateResult {
   /// flag geometric degeneracy (a corridor, a single wall).
   double weakest_translation_std = 0.0;
   Eigen::Vector3d weakest_translation_axis = Eigen::Vector3d::Zero();  ///< world frame
-};
-
-/// Things that went wrong but did not stop the estimator.
-struct EstimatorHealth {
-  int imu_gaps = 0;              ///< gaps longer than max_imu_gap
-  double longest_imu_gap = 0.0;  ///< [s]
-  int imu_rejected = 0;          ///< samples out of order, duplicated or non-finite
-  int imu_lagging_scans = 0;     ///< scans ending after the last IMU sample (held input)
-  int skipped_updates = 0;       ///< scans with too few residuals (propagated only)
-  int imu_only_steps = 0;        ///< propagations without a scan (LiDAR dropout)
-  bool static_start = true;      ///< the initialisation window looked static
-  std::string init_message;      ///< what the static initialisation found
+  /// The innovation at the predicted pose (first association): the share of update points
+  /// that found a plane, and sum(w r^2) / n over those residuals (about 1 when consistent).
+  double match_share = 0.0;
+  double normalised_innovation = 0.0;
+  bool consistent = true;  ///< not judged inconsistent (DivergenceSettings)
 };
 
 /// The estimator over an IMU state: imu::ImuState for the LIO (17 DoF), or
@@ -9738,9 +9846,16 @@ class EstimatorT {
   UpdateResult update(const std::vector<std::uint8_t>& use_mask = {});
 
   /// Adds world points (static only) to the long-term map, seen from the current position.
+  /// Both insertions skip the scan when the last update() judged it the second or later of a
+  /// run of scans inconsistent with the map.
   void insert(const std::vector<Eigen::Vector3f>& world_points);
   /// Adds the downsampled points used by the last update(), placed with the updated pose.
   void insert_update_points();
+
+  /// Checks the state now (finite, speed, covariance; DivergenceSettings) and restarts the
+  /// filter from the last good pose when it fails; true when it restarted. predict() and
+  /// update() call it; a caller that changed the state through restore() may too.
+  bool check_health();
 
   /// Propagates on IMU only up to `stamp` (LiDAR dropout); no-op before initialisation.
   void propagate_to(TimeNs stamp);
@@ -9786,6 +9901,9 @@ class EstimatorT {
 
  private:
   bool try_initialise(const LidarScan& scan);
+  bool note_scan(const LidarScan& scan);
+  void judge(UpdateResult& res);
+  void restart(const std::string& reason);
   void propagate(TimeNs stamp, bool record);
   double clock(TimeNs t) const { return seconds_between(t0_, t); }
 
@@ -9806,6 +9924,15 @@ class EstimatorT {
   std::vector<lidar::UndistortedPoint> points_;
   std::vector<Eigen::Vector3f> update_points_, world_;
   imu::MotionHistory history_;
+  // Divergence handling: the last state a consistent scan confirmed, and the run of
+  // inconsistent scans since.
+  bool have_last_scan_ = false, have_good_ = false;
+  TimeNs last_scan_end_ = 0, good_t_ = 0;
+  State good_x_;
+  Eigen::Matrix3d rotation_since_good_ = Eigen::Matrix3d::Identity();  ///< gyro only
+  int inconsistent_run_ = 0, restarts_in_a_row_ = 0;
+  bool scan_inconsistent_ = false;  ///< the last scan is kept out of the map (judge())
+  bool in_fast_rotation_ = false;
 };
 
 /// The LIO estimator (17-DoF state).
@@ -9820,6 +9947,9 @@ using LivoEstimator = EstimatorT<imu::ImuExposureState>;
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <type_traits>
 
 
 namespace dlivo::lio {
@@ -9855,6 +9985,10 @@ void EstimatorT<State_>::add_imu(const ImuSample& sample) {
     ++health_.imu_gaps;
     health_.longest_imu_gap = std::max(health_.longest_imu_gap, gap);
   }
+  const double rate = sample.gyro.norm();
+  health_.peak_rotation_rate = std::max(health_.peak_rotation_rate, rate);
+  if (rate > s_.fast_rotation_rate && !in_fast_rotation_) ++health_.fast_rotations;
+  in_fast_rotation_ = rate > s_.fast_rotation_rate;
   // LiDAR dropout: keep the buffer short by propagating its old part on IMU only. The state
   // stays half of max_imu_buffer behind the newest sample, so a late scan is still predicted.
   if (initialised_ && imu_.span() > s_.max_imu_buffer) {
@@ -9898,7 +10032,122 @@ bool EstimatorT<State_>::try_initialise(const LidarScan& scan) {
   // then compensated with the IMU like every other.
   t_state_ = std::max(scan.start_ns, imu_.front().stamp_ns);
   initialised_ = true;
+  good_x_ = x;  // the rest pose is the first good state a restart can return to
+  good_t_ = t_state_;
+  rotation_since_good_.setIdentity();
+  have_good_ = true;
   return true;
+}
+
+template <typename State_>
+bool EstimatorT<State_>::note_scan(const LidarScan& scan) {
+  // A scan not ending after the previous one is a duplicate or arrived out of order: the
+  // state has moved past it, and its points would be compensated with the wrong motion.
+  if (have_last_scan_ && scan.end_ns <= last_scan_end_) {
+    ++health_.scans_rejected;
+    return false;
+  }
+  if (have_last_scan_) {
+    const double gap = seconds_between(last_scan_end_, scan.start_ns);
+    if (gap > s_.max_lidar_gap) {
+      ++health_.lidar_gaps;
+      health_.longest_lidar_gap = std::max(health_.longest_lidar_gap, gap);
+    }
+  }
+  last_scan_end_ = scan.end_ns;
+  have_last_scan_ = true;
+  for (const LidarPoint& pt : scan.points)
+    if (!pt.p.allFinite()) ++health_.nonfinite_points;
+  return true;
+}
+
+template <typename State_>
+bool EstimatorT<State_>::check_health() {
+  if (!initialised_ || !s_.divergence.enabled) return false;
+  const DivergenceSettings& d = s_.divergence;
+  const State& x = filter_.state();
+  const Covariance& P = filter_.covariance();
+  const Eigen::Vector3d v = x.template get<imu::Velocity>().vec();
+  constexpr int kP = State::template offset<imu::Position>();
+  const double pos_var = P.template block<3, 3>(kP, kP).diagonal().maxCoeff();
+  char reason[160] = {0};
+  if (!P.allFinite() || !v.allFinite() || !x.template get<imu::Position>().vec().allFinite() ||
+      !x.template get<imu::Rotation>().matrix().allFinite())
+    std::snprintf(reason, sizeof reason, "non-finite state or covariance");
+  else if (v.norm() > d.max_speed)
+    std::snprintf(reason, sizeof reason, "speed %.1f m/s above %.1f m/s", v.norm(), d.max_speed);
+  else if (pos_var > d.max_position_std * d.max_position_std)
+    std::snprintf(reason, sizeof reason, "position std %.1f m above %.1f m", std::sqrt(pos_var),
+                  d.max_position_std);
+  if (reason[0] == 0) return false;
+  restart(reason);
+  return true;
+}
+
+template <typename State_>
+void EstimatorT<State_>::restart(const std::string& reason) {
+  ++health_.divergences;
+  health_.last_divergence = reason;
+  // Back to the last confirmed state, moved on with its own velocity over the time lost:
+  // biases and gravity were fine then, and the map still holds the scene around that pose.
+  State x = good_x_;
+  if (rotation_since_good_.allFinite()) {
+    using Rot = std::decay_t<decltype(x.template get<imu::Rotation>())>;
+    x.template get<imu::Rotation>() =
+        Rot(Eigen::Matrix3d(x.template get<imu::Rotation>().matrix() * rotation_since_good_));
+  }
+  const double dt = seconds_between(good_t_, t_state_);
+  Eigen::Vector3d& p = x.template get<imu::Position>().vec();
+  const Eigen::Vector3d v = x.template get<imu::Velocity>().vec();
+  if (dt > 0.0 && (v * dt).allFinite()) p += v * dt;
+  const DivergenceSettings& d = s_.divergence;
+  imu::InitialUncertainty u = s_.init_uncertainty;
+  u.rotation = d.restart_rotation_std;
+  u.position = d.restart_position_std;
+  u.velocity = d.restart_velocity_std;
+  Covariance P = imu::make_initial_covariance<State>(u);
+  if constexpr (State::template contains<imu::InverseExposure>()) {
+    constexpr int o = State::template offset<imu::InverseExposure>();
+    P(o, o) = s_.init_exposure_std * s_.init_exposure_std;
+  }
+  filter_.reset(x, P);
+  inconsistent_run_ = 0;
+  ++health_.restarts;
+  // A second restart without a consistent scan in between: the last good pose does not fit
+  // the map either (lost in an unmapped place, or the map itself is wrong). Start a new map
+  // from the next scan, as at initialisation: local odometry again instead of none.
+  if (++restarts_in_a_row_ >= 2) {
+    map_.clear();
+    ++health_.map_resets;
+  }
+}
+
+template <typename State_>
+void EstimatorT<State_>::judge(UpdateResult& res) {
+  const DivergenceSettings& d = s_.divergence;
+  if (!d.enabled || res.map_initialised || res.update_points < d.min_points_to_judge) return;
+  res.consistent = res.match_share >= d.min_match_share &&
+                   res.normalised_innovation <= d.max_normalised_innovation;
+  if (!res.consistent) {
+    ++health_.inconsistent_scans;
+    // A single odd scan still joins the map (a new area, a turn: skipping it would leave the
+    // map behind the sensor); from the second in a row the pose is doubtful and the scan
+    // stays out, so the map a restart returns to is not corrupted.
+    scan_inconsistent_ = ++inconsistent_run_ >= 2;
+    if (inconsistent_run_ >= d.inconsistent_scans) {
+      restart(std::to_string(inconsistent_run_) + " consecutive scans inconsistent with the map");
+      return;
+    }
+  } else {
+    inconsistent_run_ = 0;
+    restarts_in_a_row_ = 0;
+    if (res.updated) {
+      good_x_ = filter_.state();
+      good_t_ = t_state_;
+      rotation_since_good_.setIdentity();
+    }
+  }
+  check_health();
 }
 
 template <typename State_>
@@ -9918,8 +10167,14 @@ void EstimatorT<State_>::propagate(TimeNs stamp, bool record) {
     return;
   }
   if (record) history_.clear();
+  const Eigen::Matrix3d R_before = filter_.state().template get<imu::Rotation>().matrix();
   propagator_.propagate(filter_, imu_.readings(t0_, calib_.imu.accel_scale), clock(t_state_),
                         clock(stamp), record ? &history_ : nullptr);
+  // The gyro's rotation since the last good state: propagation increments only, so a bad
+  // update or a corrupted attitude does not enter it; a restart turns the good pose by it.
+  rotation_since_good_ =
+      rotation_since_good_ *
+      (R_before.transpose() * filter_.state().template get<imu::Rotation>().matrix());
   if constexpr (State::template contains<imu::InverseExposure>()) {
     // The propagation carries tau unchanged; its random walk lets it drift between images.
     constexpr int o = State::template offset<imu::InverseExposure>();
@@ -9946,13 +10201,16 @@ bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
     have_t0_ = true;
   }
   have_scan_ = false;
+  if (!note_scan(scan)) return false;
   if (!initialised_ && !try_initialise(scan)) return false;
   if (imu_.empty() || imu_.back().stamp_ns < scan.end_ns) ++health_.imu_lagging_scans;
   propagate(scan.end_ns, true);
+  if (check_health()) propagate(scan.end_ns, true);  // the restart's one-node track
   out.T_WB = pose();
   out.stamp_ns = scan.end_ns;
   out.time = clock(scan.end_ns);
   lidar::range_filter(scan.points, range_, valid_);
+  if (valid_.empty()) ++health_.empty_scans;
   lidar::undistort(scan, valid_, clock(scan.start_ns), history_.samples(), out.T_WB,
                    calib_.lidar.T_imu_lidar, points_);
   out.points = points_;
@@ -9963,6 +10221,7 @@ bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
 template <typename State_>
 UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mask) {
   UpdateResult res;
+  scan_inconsistent_ = false;
   if (!have_scan_) return res;
   // Every per-scan buffer is reserved to the scan size: no allocation once the largest scan
   // has been seen.
@@ -10016,6 +10275,9 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
       R_assoc = R;
       p_assoc = p;
       ++res.associations;
+      if (eq.iteration() == 0 && !update_points_.empty())
+        res.match_share =
+            static_cast<double>(p2p_.matches().size()) / static_cast<double>(update_points_.size());
       if (eq.iteration() == 0 && static_cast<int>(p2p_.matches().size()) < s_.min_residuals) {
         enough = false;
         return;  // no rows: the filter keeps the prediction
@@ -10023,7 +10285,7 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
     }
     const double gate =
         eq.iteration() == 0 ? s_.first_association_gate : s_.point_to_plane.max_residual;
-    double sum2 = 0.0;
+    double sum2 = 0.0, nis = 0.0;
     int used = 0;
     for (const PlaneMatch& m : p2p_.matches()) {
       const Eigen::Vector3d pb = update_points_[m.point].cast<double>();
@@ -10032,14 +10294,17 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
       if (std::abs(r) > gate) continue;
       eq.add(kPose, point_to_plane_jacobian<double>(pb, R, n), r, static_cast<double>(m.weight));
       sum2 += r * r;
+      nis += static_cast<double>(m.weight) * r * r;
       ++used;
     }
+    if (eq.iteration() == 0) res.normalised_innovation = used > 0 ? nis / used : 0.0;
     res.residuals = used;
     res.rms_residual = used > 0 ? std::sqrt(sum2 / used) : 0.0;
   };
   const filter::UpdateReport rep = filter_.update(model);
   if (!enough || !rep.updated) {
     ++health_.skipped_updates;
+    judge(res);
     return res;
   }
   res.updated = true;
@@ -10049,6 +10314,7 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
   res.weakest_translation_axis = eig.eigenvectors().col(0);
   res.iterations = rep.iterations;
   res.converged = rep.converged;
+  judge(res);
   return res;
 }
 
@@ -10068,11 +10334,15 @@ Eigen::Isometry3d EstimatorT<State_>::motion_offset(TimeNs stamp) const {
 
 template <typename State_>
 void EstimatorT<State_>::insert(const std::vector<Eigen::Vector3f>& world_points) {
+  if (scan_inconsistent_) return;  // placed with a pose the map disagreed with
   map_.insert(world_points, filter_.state().template get<imu::Position>().vec());
 }
 
 template <typename State_>
 void EstimatorT<State_>::insert_update_points() {
+  // A scan inconsistent with the map is placed with a doubtful pose: inserting it would
+  // corrupt the map that a restart relies on.
+  if (scan_inconsistent_) return;
   const Eigen::Isometry3d T = pose();
   world_.clear();
   for (const auto& p : update_points_) world_.push_back((T * p.cast<double>()).cast<float>());
@@ -12168,10 +12438,12 @@ class CameraBranch {
 // ---- end dlivo/pipeline/camera_branch.hpp ----
 // ---- begin dlivo/pipeline/frame_result.hpp ----
 // What the pipeline hands out for each LiDAR scan: the pose, per-point labels, the points that
-// entered the output map, late labels of earlier scans, and stage times.
+// entered the output map, late labels of earlier scans, stage times, and the run's health.
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 // ---- begin dlivo/pipeline/stage_timing.hpp ----
@@ -12275,7 +12547,46 @@ struct FrameResult {
   FrameTiming timing;
   FrameCounts counts;
   CameraFrameInfo camera;  ///< the image used with this scan and what the VIO did
+  /// The estimator judged this scan inconsistent with its map (lio::DivergenceSettings).
+  bool inconsistent = false;
+  bool restarted = false;  ///< the filter was declared diverged and restarted this frame
 };
+
+/// Faults seen so far in a run: the estimator's, and the camera's silences.
+struct PipelineHealth {
+  lio::EstimatorHealth estimator;
+  int camera_gaps = 0;              ///< times no image came for longer than max_camera_gap
+  double longest_camera_gap = 0.0;  ///< [s], up to the last scan (a stopped camera grows it)
+  /// Scans of which more than PipelineSettings::crowded_share of the valid points were
+  /// labelled dynamic: less static scene left for the odometry.
+  int crowded_scans = 0;
+  double peak_dynamic_share = 0.0;  ///< [0..1]
+  /// Longest stretch the estimated pose stayed still (below 2 cm/s): drift at rest shows
+  /// here, and a long rest is worth knowing when judging the trajectory [s].
+  double longest_rest = 0.0;
+  double long_rest = 5.0;  ///< rests longer than this are reported [s]
+};
+
+/// One line per fault, naming it (the run's summary, stderr).
+inline std::vector<std::string> health_warnings(const PipelineHealth& h) {
+  std::vector<std::string> w = lio::health_warnings(h.estimator);
+  char buf[160];
+  if (h.crowded_scans > 0) {
+    std::snprintf(buf, sizeof buf, "%d crowded scans (movers up to %.0f %% of the valid points)",
+                  h.crowded_scans, 100.0 * h.peak_dynamic_share);
+    w.emplace_back(buf);
+  }
+  if (h.longest_rest > h.long_rest) {
+    std::snprintf(buf, sizeof buf, "the sensor was at rest for %.1f s", h.longest_rest);
+    w.emplace_back(buf);
+  }
+  if (h.camera_gaps > 0) {
+    std::snprintf(buf, sizeof buf, "%d camera gaps (longest %.3f s without an image)",
+                  h.camera_gaps, h.longest_camera_gap);
+    w.emplace_back(buf);
+  }
+  return w;
+}
 
 }  // namespace dlivo::pipeline
 // ---- end dlivo/pipeline/frame_result.hpp ----
@@ -12719,6 +13030,11 @@ struct PipelineSettings {
   /// still uses the static points only.
   bool dynamic_patch_mask = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
+  /// With a camera in the calibration, longer stretches without an image are reported [s].
+  double max_camera_gap = 0.5;
+  /// Scans with a larger share of valid points labelled dynamic are reported [0..1]: an
+  /// office walk has up to 8 % movers, the --crowd walk up to 26 % (generator truth).
+  double crowded_share = 0.15;
   lio::EstimatorSettings lio;
   dynamic::DetectorSettings detector;
   map::ColoredMapSettings output_map;
@@ -12811,8 +13127,16 @@ class Pipeline {
     }
     result_.counts.input = scan.points.size();
     result_.counts.valid = world_.size();
+    note_health(scan);
     ++next_scan_id_;
     return result_;
+  }
+
+  /// The faults seen so far (health_warnings() turns them into report lines).
+  PipelineHealth health() const {
+    PipelineHealth h = run_health_;
+    if (estimator_) h.estimator = estimator_->health();
+    return h;
   }
 
   /// End of a run: points still pending are discarded; their late labels are returned.
@@ -12849,6 +13173,45 @@ class Pipeline {
     return d;
   }
 
+  /// Restarts of the estimator this frame, and camera silences (a camera that stops sends
+  /// nothing, so its gap is measured against the scans).
+  void note_health(const LidarScan& scan) {
+    if (estimator_) {
+      const int restarts = estimator_->health().restarts;
+      result_.restarted = restarts != restarts_seen_;
+      restarts_seen_ = restarts;
+    }
+    if (result_.counts.valid > 0) {
+      // Labelled dynamic only: undecided points are many in the first scans of any run.
+      const double share =
+          static_cast<double>(result_.counts.dynamic) / static_cast<double>(result_.counts.valid);
+      run_health_.peak_dynamic_share = std::max(run_health_.peak_dynamic_share, share);
+      if (share > settings_.crowded_share) ++run_health_.crowded_scans;
+    }
+    if (result_.has_pose) {
+      if (last_pose_ns_ && result_.end_ns > *last_pose_ns_) {
+        const double dt = seconds_between(*last_pose_ns_, result_.end_ns);
+        const bool still = (result_.pose.p - last_pose_p_).norm() < 0.02 * dt;
+        rest_ = still ? rest_ + dt : 0.0;
+        run_health_.longest_rest = std::max(run_health_.longest_rest, rest_);
+      }
+      last_pose_ns_ = result_.end_ns;
+      last_pose_p_ = result_.pose.p;
+    }
+    if (!camera_) return;
+    if (!last_image_ns_) last_image_ns_ = scan.start_ns;
+    if (result_.camera.has_image) {
+      last_image_ns_ = result_.camera.image_stamp_ns;
+      in_camera_gap_ = false;
+      return;
+    }
+    const double silent = seconds_between(*last_image_ns_, scan.end_ns);
+    if (silent <= settings_.max_camera_gap) return;
+    run_health_.longest_camera_gap = std::max(run_health_.longest_camera_gap, silent);
+    if (!in_camera_gap_) ++run_health_.camera_gaps;
+    in_camera_gap_ = true;
+  }
+
   void begin_frame(const LidarScan& scan) {
     result_.scan_id = next_scan_id_;
     result_.start_ns = scan.start_ns;
@@ -12859,6 +13222,9 @@ class Pipeline {
     result_.late_labels.clear();
     result_.timing = {};
     result_.counts = {};
+    result_.inconsistent = false;
+    result_.restarted = false;
+    result_.camera = CameraFrameInfo{};  // a scan that gets no pose uses no image either
     world_.clear();
     times_.clear();
     intensity_.clear();
@@ -12936,6 +13302,7 @@ class Pipeline {
       for (std::size_t i = 0; i < labels_.size(); ++i)
         use_mask_[i] = labels_[i] == dynamic::Label::kStatic ? 1 : 0;
       const lio::UpdateResult update = estimator_->update(use_mask_);
+      result_.inconsistent = !update.consistent;
       result_.counts.residuals = static_cast<std::size_t>(std::max(0, update.residuals));
       map_built_this_frame_ = update.map_initialised;
       T_upd_ = estimator_->pose();
@@ -13123,6 +13490,13 @@ class Pipeline {
   std::vector<Eigen::Vector3f> static_W_, masked_W_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
   bool map_built_this_frame_ = false;
+  PipelineHealth run_health_;
+  std::optional<TimeNs> last_image_ns_;
+  bool in_camera_gap_ = false;
+  int restarts_seen_ = 0;
+  std::optional<TimeNs> last_pose_ns_;
+  Eigen::Vector3d last_pose_p_ = Eigen::Vector3d::Zero();
+  double rest_ = 0.0;
   std::deque<ScanIndex> recent_scans_;
   FrameResult result_;
 };
@@ -14717,6 +15091,19 @@ class CameraRenderer {
 
 }  // namespace dlivo::sim
 // ---- end dlivo/sim/camera_render.hpp ----
+// ---- begin dlivo/sim/faults.hpp ----
+// sim::FaultSpec: sensor faults injected into a generated sequence (LiDAR dropout, IMU gap, a
+// camera that stops, duplicated and reordered stamps, empty scans, NaN / Inf points), applied
+// to the generator's streams by the robustness tests and by dlivo_sim --fault.
+
+#include <cmath>
+#include <cstddef>
+#include <cstdlib>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
 // ---- begin dlivo/sim/generator.hpp ----
 // The sequence generator: a SequenceSpec fully determines a synthetic run (scans with labels,
 // IMU, images, ground truth); scans and images are produced one at a time, in any order.
@@ -14738,8 +15125,9 @@ class CameraRenderer {
 #include <vector>
 
 // ---- begin dlivo/sim/trajectory.hpp ----
-// Analytic sensor trajectories (fixed, handheld walk, vehicle drive) with exact velocity,
-// acceleration and body angular rate at any time, starting at rest at the world origin.
+// Analytic sensor trajectories (fixed, handheld walk, vehicle drive; optionally a long stop or
+// a sudden fast spin) with exact velocity, acceleration and body angular rate at any time,
+// starting at rest at the world origin.
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -14788,6 +15176,17 @@ struct TrajectorySettings {
   double wiggle_amplitude = 0.0;     ///< roll / pitch / yaw wiggle amplitude [rad]
   double wiggle_hz = 0.35;           ///< base wiggle frequency [Hz]; the three axes use multiples
   double wiggle_phase = 0.0;         ///< phase offset of the wiggles [rad]
+  /// A stop on the way (robustness runs: a sensor at rest for a long time): from `pause_at`
+  /// the speed ramps down over `ramp`, stays zero for `pause_duration`, then ramps up again.
+  /// Negative: no stop [s].
+  double pause_at = -1.0;
+  double pause_duration = 0.0;  ///< [s]
+  /// A sudden fast turn (robustness runs): an extra yaw of `spin_angle` added from `spin_at`
+  /// over `spin_duration` with a quintic smoothstep, whose peak rate is 1.875 times the mean
+  /// rate. Negative spin_at: no spin [s].
+  double spin_at = -1.0;
+  double spin_duration = 0.3;  ///< [s]
+  double spin_angle = 0.0;     ///< [rad]
 };
 
 class Trajectory {
@@ -14797,6 +15196,10 @@ class Trajectory {
     DLIVO_ENSURE(s.rest >= 0.0 && s.ramp > 0.0, "trajectory: rest must be >= 0 and ramp > 0");
     DLIVO_ENSURE(s.path != TrajectorySettings::Path::kEllipse || (s.a > 0 && s.b > 0),
                  "trajectory: ellipse semi-axes must be positive");
+    DLIVO_ENSURE(s.pause_at < 0.0 || (s.pause_at >= s.rest + s.ramp && s.pause_duration >= 0.0),
+                 "trajectory: a pause must start after the speed-up and last >= 0 s");
+    DLIVO_ENSURE(s.spin_at < 0.0 || s.spin_duration > 0.0,
+                 "trajectory: a spin must last more than 0 s");
   }
 
   const TrajectorySettings& settings() const { return s_; }
@@ -14830,6 +15233,11 @@ class Trajectory {
     const Wave wr = wave(0.5 * w, 2.3 * hz, ph + 2.0, t, g);
     yaw += wy.f;
     dyaw += wy.df;
+    if (s_.spin_at >= 0.0) {
+      const Ramp sp = smoothstep(t, s_.spin_at, s_.spin_duration);
+      yaw += s_.spin_angle * sp.value;
+      dyaw += s_.spin_angle * sp.rate;
+    }
     const double pitch = s_.pitch0 + wp.f, dpitch = wp.df;
     const double roll = s_.roll0 + wr.f, droll = wr.df;
     out.R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
@@ -14849,14 +15257,27 @@ class Trajectory {
   struct Ramp {
     double value = 0, integral = 0, rate = 0, rate2 = 0;
   };
+  /// The speed profile: up at `rest`; with a pause, down at pause_at and up again after it.
+  /// Sums of smoothsteps, so value, integral and rates add up exactly.
   Ramp ramp(double t) const {
+    Ramp r = smoothstep(t, s_.rest, s_.ramp);
+    if (s_.pause_at >= 0.0) {
+      const Ramp down = smoothstep(t, s_.pause_at, s_.ramp);
+      const Ramp up = smoothstep(t, s_.pause_at + s_.ramp + s_.pause_duration, s_.ramp);
+      r.value += up.value - down.value;
+      r.integral += up.integral - down.integral;
+      r.rate += up.rate - down.rate;
+      r.rate2 += up.rate2 - down.rate2;
+    }
+    return r;
+  }
+  static Ramp smoothstep(double t, double start, double T) {
     Ramp r;
-    const double T = s_.ramp;
-    const double u = (t - s_.rest) / T;
+    const double u = (t - start) / T;
     if (u <= 0.0) return r;
     if (u >= 1.0) {
       r.value = 1.0;
-      r.integral = T * 0.5 + (t - s_.rest - T);  // integral of the smoothstep over [0, 1] is 1/2
+      r.integral = T * 0.5 + (t - start - T);  // integral of the smoothstep over [0, 1] is 1/2
       return r;
     }
     const double u2 = u * u, u3 = u2 * u;
@@ -15437,8 +15858,11 @@ namespace dlivo::sim {
 
 struct LayoutOptions {
   std::string scene = "office";  ///< office, corridor, poster_wall, street
-  std::string motion = "walk";   ///< fixed, walk, drive (drive: street only)
-  double seconds = 10.0;         ///< sequence length [s]; movers and long scenes cover it
+  /// fixed, walk, drive (drive: street only); walk-rest (a walk that stops 2 s after the
+  /// speed-up and stays at rest to the end), walk-spin (a walk with a sudden 90 degree turn in
+  /// 0.3 s, peak 9.8 rad/s, 1.5 s after the speed-up) for robustness runs.
+  std::string motion = "walk";
+  double seconds = 10.0;  ///< sequence length [s]; movers and long scenes cover it
   std::uint64_t seed = 1;
   bool movers = true;  ///< pedestrians (and cars outdoors)
   bool crowd = false;  ///< extra pedestrians crossing close in front of the sensor
@@ -15502,8 +15926,10 @@ inline void walk_settings(TrajectorySettings& t, Rng& rng) {
 /// Build the layout of `o.scene` for `o.motion`; fully determined by the options.
 inline Layout make_layout(const LayoutOptions& o) {
   DLIVO_ENSURE(o.seconds > 0.0, "layout: seconds must be positive");
-  DLIVO_ENSURE(o.motion == "fixed" || o.motion == "walk" || o.motion == "drive",
-               "layout: unknown motion '" + o.motion + "' (fixed, walk, drive)");
+  const bool walk = o.motion == "walk" || o.motion == "walk-rest" || o.motion == "walk-spin";
+  DLIVO_ENSURE(
+      walk || o.motion == "fixed" || o.motion == "drive",
+      "layout: unknown motion '" + o.motion + "' (fixed, walk, walk-rest, walk-spin, drive)");
   DLIVO_ENSURE(o.motion != "drive" || o.scene == "street",
                "layout: motion drive needs scene street (indoor scenes have no road)");
   Rng rng(o.seed, stream::kScene);
@@ -15511,7 +15937,7 @@ inline Layout make_layout(const LayoutOptions& o) {
   Layout out;
   detail::SceneFrame frame;  // scene-frame start of the sensor and patrol routes
   TrajectorySettings& t = out.trajectory;
-  if (o.motion == "walk") detail::walk_settings(t, rng);
+  if (walk) detail::walk_settings(t, rng);
   if (o.motion == "fixed") {
     t.roll0 = rng.uniform(-0.02, 0.02);
     t.pitch0 = rng.uniform(-0.02, 0.02);
@@ -15519,14 +15945,14 @@ inline Layout make_layout(const LayoutOptions& o) {
   const double travel = (o.motion == "drive" ? 9.0 : 1.3) * o.seconds;  // upper bound [m]
   if (o.scene == "office") {
     frame = detail::build_office(out.world.scene, rng);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kEllipse;
       t.a = 3.5;
       t.b = 2.5;
     }
   } else if (o.scene == "corridor") {
     frame = detail::build_corridor(out.world.scene, rng, travel);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kWeave;
       t.a = 0.15;
       t.b = 2 * 3.14159265358979323846 / 12.0;
@@ -15534,7 +15960,7 @@ inline Layout make_layout(const LayoutOptions& o) {
     }
   } else if (o.scene == "poster_wall") {
     frame = detail::build_poster_wall(out.world.scene, rng);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kLissajous;
       t.a = 2.0;
       t.b = 0.4;
@@ -15543,7 +15969,7 @@ inline Layout make_layout(const LayoutOptions& o) {
     }
   } else if (o.scene == "street") {
     frame = detail::build_street(out.world.scene, rng, travel);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kWeave;
       t.a = 0.2;
       t.b = 2 * 3.14159265358979323846 / 15.0;
@@ -15564,6 +15990,15 @@ inline Layout make_layout(const LayoutOptions& o) {
   } else {
     DLIVO_ENSURE(false,
                  "layout: unknown scene '" + o.scene + "' (office, corridor, poster_wall, street)");
+  }
+  if (o.motion == "walk-rest") {
+    t.pause_at = t.rest + t.ramp + 2.0;
+    t.pause_duration = 2.0 * o.seconds;  // to the end of the sequence
+  }
+  if (o.motion == "walk-spin") {
+    t.spin_at = t.rest + t.ramp + 1.5;
+    t.spin_duration = 0.3;
+    t.spin_angle = 0.5 * 3.14159265358979323846;
   }
   out.sensor_height = frame.height - frame.ground;
   if (o.movers) detail::add_scene_movers(out.world.movers, frame, o.seconds, mover_rng);
@@ -15588,7 +16023,7 @@ namespace dlivo::sim {
 struct SequenceSpec {
   std::string scene = "office";  ///< office, corridor, poster_wall, street
   std::string lidar = "os1-32";  ///< os1-32, avia, mid360
-  std::string motion = "walk";   ///< fixed, walk, drive (street only)
+  std::string motion = "walk";   ///< fixed, walk, drive (street only), walk-rest, walk-spin
   double seconds = 10.0;         ///< duration [s]; scans = floor(seconds * 10)
   std::uint64_t seed = 1;
   bool movers = true;              ///< pedestrians (and cars in the street)
@@ -15785,6 +16220,188 @@ inline Sequence generate(const SequenceSpec& spec) {
 
 }  // namespace dlivo::sim
 // ---- end dlivo/sim/generator.hpp ----
+
+namespace dlivo::sim {
+
+/// A time window on the sequence clock (seconds since the sequence start).
+struct TimeWindow {
+  double from = -1.0;  ///< start [s]; negative: no window
+  double to = -1.0;    ///< end, exclusive [s]
+  bool active() const { return from >= 0.0 && to > from; }
+  bool contains(double t) const { return active() && t >= from && t < to; }
+};
+
+/// Which faults a sequence suffers; all off by default. Scans are judged by their start time.
+struct FaultSpec {
+  TimeWindow lidar_dropout;   ///< scans starting inside are not delivered
+  TimeWindow imu_gap;         ///< IMU samples inside are not delivered
+  double camera_stop = -1.0;  ///< images stamped at or after this are not delivered [s]; < 0: never
+  TimeWindow empty_scans;     ///< scans starting inside are delivered without a point
+  TimeWindow bad_points;      ///< scans starting inside get NaN / Inf in some points
+  int bad_point_every = 10;   ///< every n-th point of such a scan, alternately NaN and Inf []
+  /// Inside these windows every `disorder_every`-th sample (scan) is delivered twice and the
+  /// pair two later is delivered swapped: duplicated and out-of-order stamps.
+  TimeWindow imu_disorder;
+  TimeWindow scan_disorder;
+  int disorder_every = 5;  ///< []
+
+  bool any() const {
+    return lidar_dropout.active() || imu_gap.active() || camera_stop >= 0.0 ||
+           empty_scans.active() || bad_points.active() || imu_disorder.active() ||
+           scan_disorder.active();
+  }
+  /// The faults a sequence folder can hold: its readers require increasing stamps.
+  bool ordered() const { return !imu_disorder.active() && !scan_disorder.active(); }
+};
+
+namespace detail {
+/// Duplicates every n-th element inside the window and swaps the pair two later: `inside(i)`
+/// says whether element i is in the window; returns the delivered order of indices.
+template <typename Inside>
+std::vector<std::size_t> disorder(std::size_t n, int every, Inside&& inside) {
+  std::vector<std::size_t> order;
+  order.reserve(n + n / 4 + 1);
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!inside(i) || every < 3) {
+      order.push_back(i);
+      continue;
+    }
+    const std::size_t phase = count++ % static_cast<std::size_t>(every);
+    order.push_back(i);
+    if (phase == 0) {
+      order.push_back(i);  // duplicated
+    } else if (phase == 2 && i + 1 < n) {
+      order.back() = i + 1;  // swapped with the next one
+      order.push_back(i);
+      ++i;
+      ++count;
+    }
+  }
+  return order;
+}
+}  // namespace detail
+
+/// The IMU stream as the faulty sensor delivers it, in arrival order.
+inline std::vector<ImuSample> faulty_imu(const std::vector<ImuSample>& imu, TimeNs t0_ns,
+                                         const FaultSpec& f) {
+  std::vector<ImuSample> kept;
+  kept.reserve(imu.size());
+  for (const ImuSample& s : imu)
+    if (!f.imu_gap.contains(seconds_between(t0_ns, s.stamp_ns))) kept.push_back(s);
+  std::vector<ImuSample> out;
+  for (std::size_t i : detail::disorder(kept.size(), f.disorder_every, [&](std::size_t k) {
+         return f.imu_disorder.contains(seconds_between(t0_ns, kept[k].stamp_ns));
+       }))
+    out.push_back(kept[i]);
+  return out;
+}
+
+/// The scans of `gen` in the order the faulty sensor delivers them (dropped, repeated,
+/// swapped), as generator indices.
+inline std::vector<int> faulty_scan_order(const Generator& gen, const FaultSpec& f) {
+  auto start = [&](int k) { return gen.seconds_of(gen.scan_start_ns(k)); };
+  std::vector<int> kept;
+  for (int k = 0; k < gen.scan_count(); ++k)
+    if (!f.lidar_dropout.contains(start(k))) kept.push_back(k);
+  std::vector<int> out;
+  for (std::size_t i : detail::disorder(kept.size(), f.disorder_every, [&](std::size_t j) {
+         return f.scan_disorder.contains(start(kept[j]));
+       }))
+    out.push_back(kept[i]);
+  return out;
+}
+
+/// The point faults of a scan starting at `t` [s]: an empty scan loses every point (and its
+/// ground truth with it); bad points become NaN or Inf and keep their ground truth. Returns
+/// the number of points changed or removed.
+inline std::size_t corrupt_scan(const FaultSpec& f, double t, SimScan& s) {
+  if (f.empty_scans.contains(t)) {
+    const std::size_t n = s.scan.points.size();
+    s.scan.points.clear();
+    s.labels.clear();
+    s.instances.clear();
+    s.world_clean.clear();
+    return n;
+  }
+  if (!f.bad_points.contains(t) || f.bad_point_every < 1) return 0;
+  std::size_t changed = 0;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < s.scan.points.size();
+       i += static_cast<std::size_t>(f.bad_point_every)) {
+    // Alternate the kinds a driver emits: all-NaN (no return), one NaN coordinate, +-Inf.
+    Eigen::Vector3f& p = s.scan.points[i].p;
+    switch (changed % 3) {
+      case 0:
+        p.setConstant(nan);
+        break;
+      case 1:
+        p.x() = nan;
+        break;
+      default:
+        p.z() = (changed % 2) ? inf : -inf;
+        break;
+    }
+    ++changed;
+  }
+  return changed;
+}
+
+/// Whether the image stamped `t` [s] is delivered.
+inline bool keeps_image(const FaultSpec& f, double t) {
+  return f.camera_stop < 0.0 || t < f.camera_stop;
+}
+
+/// Adds one fault given as text: `lidar-dropout:FROM:TO`, `imu-gap:FROM:TO`,
+/// `camera-stop:T`, `empty-scans:FROM:TO`, `nan-points:FROM:TO`, `imu-disorder:FROM:TO`,
+/// `scan-disorder:FROM:TO` (seconds since the sequence start).
+inline void add_fault(FaultSpec& f, const std::string& text) {
+  std::vector<std::string> parts;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t colon = text.find(':', begin);
+    parts.push_back(text.substr(begin, colon - begin));
+    if (colon == std::string::npos) break;
+    begin = colon + 1;
+  }
+  std::vector<double> v;
+  for (std::size_t i = 1; i < parts.size(); ++i) {
+    char* end = nullptr;
+    const double x = std::strtod(parts[i].c_str(), &end);
+    DLIVO_ENSURE(!parts[i].empty() && end != nullptr && *end == '\0' && std::isfinite(x) && x >= 0,
+                 "fault '" + text + "': '" + parts[i] + "' is not a time >= 0 in seconds");
+    v.push_back(x);
+  }
+  const std::string& kind = parts[0];
+  if (kind == "camera-stop") {
+    DLIVO_ENSURE(v.size() == 1, "fault '" + text + "': expected camera-stop:T");
+    f.camera_stop = v[0];
+    return;
+  }
+  DLIVO_ENSURE(v.size() == 2 && v[1] > v[0],
+               "fault '" + text + "': expected " + kind + ":FROM:TO with TO > FROM");
+  const TimeWindow w{v[0], v[1]};
+  if (kind == "lidar-dropout")
+    f.lidar_dropout = w;
+  else if (kind == "imu-gap")
+    f.imu_gap = w;
+  else if (kind == "empty-scans")
+    f.empty_scans = w;
+  else if (kind == "nan-points")
+    f.bad_points = w;
+  else if (kind == "imu-disorder")
+    f.imu_disorder = w;
+  else if (kind == "scan-disorder")
+    f.scan_disorder = w;
+  else
+    DLIVO_ENSURE(false, "fault '" + text +
+                            "': unknown kind (lidar-dropout, imu-gap, camera-stop, empty-scans, "
+                            "nan-points, imu-disorder, scan-disorder)");
+}
+
+}  // namespace dlivo::sim
+// ---- end dlivo/sim/faults.hpp ----
 // ---- begin dlivo/sim/point_union.hpp ----
 // Ground-truth point clouds: the union of noiseless hits deduplicated on a voxel grid
 // (gt/static_points.pcd, gt/dynamic_points.pcd).

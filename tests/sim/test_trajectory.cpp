@@ -15,8 +15,8 @@ Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
 std::vector<TrajectorySettings> all_motions() {
   std::vector<TrajectorySettings> out;
   const std::pair<const char*, const char*> cases[] = {
-      {"office", "walk"}, {"corridor", "walk"}, {"poster_wall", "walk"},
-      {"street", "walk"}, {"street", "drive"},  {"office", "fixed"}};
+      {"office", "walk"},  {"corridor", "walk"}, {"poster_wall", "walk"}, {"street", "walk"},
+      {"street", "drive"}, {"office", "fixed"},  {"office", "walk-rest"}, {"office", "walk-spin"}};
   for (const auto& [scene, motion] : cases) {
     LayoutOptions o;
     o.scene = scene;
@@ -81,4 +81,31 @@ TEST_CASE("the motions move at their documented speeds") {
   CHECK(mean_speed(motions[4]) > 5.0);  // drive
   CHECK(mean_speed(motions[4]) < 10.0);
   CHECK(mean_speed(motions[5]) == 0.0);  // fixed
+}
+
+TEST_CASE("walk-rest stops for good and walk-spin turns 90 degrees fast, both exactly") {
+  const auto motions = all_motions();
+  const Trajectory rest(motions[6]), spin(motions[7]), walk(motions[0]);
+  // walk-rest: the stop ramps down 2 s after the speed-up (4.2 s) over 1 s; from 5.2 s the
+  // body is exactly still, at the place it stopped.
+  const TrajectoryState stopped = rest.at(5.2);
+  for (double t = 5.2; t < 12.0; t += 0.37) {
+    const TrajectoryState x = rest.at(t);
+    CHECK(x.v.norm() == 0.0);
+    CHECK(x.omega.norm() == 0.0);
+    CHECK((x.p - stopped.p).norm() < 1e-12);  // the path integral sums three ramps
+  }
+  CHECK(stopped.p.norm() > 2.0);       // it did walk first
+  CHECK(rest.at(4.0).v.norm() > 0.7);  // at walking speed before the stop
+  // Identical to the walk up to the stop.
+  CHECK((rest.at(4.1).p - walk.at(4.1).p).norm() < 1e-12);
+  // walk-spin: 1.5 s after the speed-up (3.7 s) a yaw of pi/2 over 0.3 s; the peak rate of
+  // the quintic smoothstep is 15/8 of the mean rate: 1.875 * (pi/2) / 0.3 = 9.82 rad/s.
+  double peak = 0.0;
+  for (double t = 3.6; t < 4.1; t += 0.001) peak = std::max(peak, spin.at(t).omega.norm());
+  CHECK(peak > 9.6);
+  CHECK(peak < 10.3);
+  const Eigen::Matrix3d turn = walk.at(4.5).R.transpose() * spin.at(4.5).R;
+  CHECK(Eigen::AngleAxisd(turn).angle() == doctest::Approx(3.14159265358979 / 2).epsilon(1e-9));
+  CHECK((spin.at(4.5).p - walk.at(4.5).p).norm() < 1e-12);  // the path itself is unchanged
 }

@@ -32,6 +32,7 @@
 #include <dlivo/lidar/range_filter.hpp>
 #include <dlivo/lidar/undistort.hpp>
 #include <dlivo/lio/detail/imu_stream.hpp>
+#include <dlivo/lio/health.hpp>
 #include <dlivo/lio/point_to_plane.hpp>
 #include <dlivo/map/voxel_map.hpp>
 
@@ -61,6 +62,12 @@ struct EstimatorSettings {
   /// gives poses sooner (the filter refines the bias while the scans hold the rotation).
   imu::StaticInitSettings init{0.1};
   double max_imu_gap = 0.05;  ///< larger gaps between IMU samples are reported [s]
+  /// Larger gaps from one scan's end to the next one's start are reported as dropouts [s].
+  double max_lidar_gap = 0.25;
+  /// Gyro rates above this are reported as a fast rotation (motion blur in the scans, the
+  /// IMU's own range for cheap parts) [rad/s].
+  double fast_rotation_rate = 5.0;
+  DivergenceSettings divergence;  ///< divergence checks and the restart after one
   /// Without scans the IMU buffer is propagated on IMU only once it spans more than this [s].
   double max_imu_buffer = 2.0;
   /// Initial standard deviations of the error state (rad, m, m/s, rad/s, m/s^2, rad).
@@ -98,18 +105,11 @@ struct UpdateResult {
   /// flag geometric degeneracy (a corridor, a single wall).
   double weakest_translation_std = 0.0;
   Eigen::Vector3d weakest_translation_axis = Eigen::Vector3d::Zero();  ///< world frame
-};
-
-/// Things that went wrong but did not stop the estimator.
-struct EstimatorHealth {
-  int imu_gaps = 0;              ///< gaps longer than max_imu_gap
-  double longest_imu_gap = 0.0;  ///< [s]
-  int imu_rejected = 0;          ///< samples out of order, duplicated or non-finite
-  int imu_lagging_scans = 0;     ///< scans ending after the last IMU sample (held input)
-  int skipped_updates = 0;       ///< scans with too few residuals (propagated only)
-  int imu_only_steps = 0;        ///< propagations without a scan (LiDAR dropout)
-  bool static_start = true;      ///< the initialisation window looked static
-  std::string init_message;      ///< what the static initialisation found
+  /// The innovation at the predicted pose (first association): the share of update points
+  /// that found a plane, and sum(w r^2) / n over those residuals (about 1 when consistent).
+  double match_share = 0.0;
+  double normalised_innovation = 0.0;
+  bool consistent = true;  ///< not judged inconsistent (DivergenceSettings)
 };
 
 /// The estimator over an IMU state: imu::ImuState for the LIO (17 DoF), or
@@ -140,9 +140,16 @@ class EstimatorT {
   UpdateResult update(const std::vector<std::uint8_t>& use_mask = {});
 
   /// Adds world points (static only) to the long-term map, seen from the current position.
+  /// Both insertions skip the scan when the last update() judged it the second or later of a
+  /// run of scans inconsistent with the map.
   void insert(const std::vector<Eigen::Vector3f>& world_points);
   /// Adds the downsampled points used by the last update(), placed with the updated pose.
   void insert_update_points();
+
+  /// Checks the state now (finite, speed, covariance; DivergenceSettings) and restarts the
+  /// filter from the last good pose when it fails; true when it restarted. predict() and
+  /// update() call it; a caller that changed the state through restore() may too.
+  bool check_health();
 
   /// Propagates on IMU only up to `stamp` (LiDAR dropout); no-op before initialisation.
   void propagate_to(TimeNs stamp);
@@ -188,6 +195,9 @@ class EstimatorT {
 
  private:
   bool try_initialise(const LidarScan& scan);
+  bool note_scan(const LidarScan& scan);
+  void judge(UpdateResult& res);
+  void restart(const std::string& reason);
   void propagate(TimeNs stamp, bool record);
   double clock(TimeNs t) const { return seconds_between(t0_, t); }
 
@@ -208,6 +218,15 @@ class EstimatorT {
   std::vector<lidar::UndistortedPoint> points_;
   std::vector<Eigen::Vector3f> update_points_, world_;
   imu::MotionHistory history_;
+  // Divergence handling: the last state a consistent scan confirmed, and the run of
+  // inconsistent scans since.
+  bool have_last_scan_ = false, have_good_ = false;
+  TimeNs last_scan_end_ = 0, good_t_ = 0;
+  State good_x_;
+  Eigen::Matrix3d rotation_since_good_ = Eigen::Matrix3d::Identity();  ///< gyro only
+  int inconsistent_run_ = 0, restarts_in_a_row_ = 0;
+  bool scan_inconsistent_ = false;  ///< the last scan is kept out of the map (judge())
+  bool in_fast_rotation_ = false;
 };
 
 /// The LIO estimator (17-DoF state).

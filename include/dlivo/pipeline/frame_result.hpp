@@ -1,12 +1,15 @@
 // What the pipeline hands out for each LiDAR scan: the pose, per-point labels, the points that
-// entered the output map, late labels of earlier scans, and stage times.
+// entered the output map, late labels of earlier scans, stage times, and the run's health.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include <dlivo/core/types.hpp>
+#include <dlivo/lio/health.hpp>
 #include <dlivo/map/colored_map.hpp>
 #include <dlivo/pipeline/camera_branch.hpp>
 #include <dlivo/pipeline/stage_timing.hpp>
@@ -43,6 +46,45 @@ struct FrameResult {
   FrameTiming timing;
   FrameCounts counts;
   CameraFrameInfo camera;  ///< the image used with this scan and what the VIO did
+  /// The estimator judged this scan inconsistent with its map (lio::DivergenceSettings).
+  bool inconsistent = false;
+  bool restarted = false;  ///< the filter was declared diverged and restarted this frame
 };
+
+/// Faults seen so far in a run: the estimator's, and the camera's silences.
+struct PipelineHealth {
+  lio::EstimatorHealth estimator;
+  int camera_gaps = 0;              ///< times no image came for longer than max_camera_gap
+  double longest_camera_gap = 0.0;  ///< [s], up to the last scan (a stopped camera grows it)
+  /// Scans of which more than PipelineSettings::crowded_share of the valid points were
+  /// labelled dynamic: less static scene left for the odometry.
+  int crowded_scans = 0;
+  double peak_dynamic_share = 0.0;  ///< [0..1]
+  /// Longest stretch the estimated pose stayed still (below 2 cm/s): drift at rest shows
+  /// here, and a long rest is worth knowing when judging the trajectory [s].
+  double longest_rest = 0.0;
+  double long_rest = 5.0;  ///< rests longer than this are reported [s]
+};
+
+/// One line per fault, naming it (the run's summary, stderr).
+inline std::vector<std::string> health_warnings(const PipelineHealth& h) {
+  std::vector<std::string> w = lio::health_warnings(h.estimator);
+  char buf[160];
+  if (h.crowded_scans > 0) {
+    std::snprintf(buf, sizeof buf, "%d crowded scans (movers up to %.0f %% of the valid points)",
+                  h.crowded_scans, 100.0 * h.peak_dynamic_share);
+    w.emplace_back(buf);
+  }
+  if (h.longest_rest > h.long_rest) {
+    std::snprintf(buf, sizeof buf, "the sensor was at rest for %.1f s", h.longest_rest);
+    w.emplace_back(buf);
+  }
+  if (h.camera_gaps > 0) {
+    std::snprintf(buf, sizeof buf, "%d camera gaps (longest %.3f s without an image)",
+                  h.camera_gaps, h.longest_camera_gap);
+    w.emplace_back(buf);
+  }
+  return w;
+}
 
 }  // namespace dlivo::pipeline

@@ -106,8 +106,16 @@ class Pipeline {
     }
     result_.counts.input = scan.points.size();
     result_.counts.valid = world_.size();
+    note_health(scan);
     ++next_scan_id_;
     return result_;
+  }
+
+  /// The faults seen so far (health_warnings() turns them into report lines).
+  PipelineHealth health() const {
+    PipelineHealth h = run_health_;
+    if (estimator_) h.estimator = estimator_->health();
+    return h;
   }
 
   /// End of a run: points still pending are discarded; their late labels are returned.
@@ -144,6 +152,45 @@ class Pipeline {
     return d;
   }
 
+  /// Restarts of the estimator this frame, and camera silences (a camera that stops sends
+  /// nothing, so its gap is measured against the scans).
+  void note_health(const LidarScan& scan) {
+    if (estimator_) {
+      const int restarts = estimator_->health().restarts;
+      result_.restarted = restarts != restarts_seen_;
+      restarts_seen_ = restarts;
+    }
+    if (result_.counts.valid > 0) {
+      // Labelled dynamic only: undecided points are many in the first scans of any run.
+      const double share =
+          static_cast<double>(result_.counts.dynamic) / static_cast<double>(result_.counts.valid);
+      run_health_.peak_dynamic_share = std::max(run_health_.peak_dynamic_share, share);
+      if (share > settings_.crowded_share) ++run_health_.crowded_scans;
+    }
+    if (result_.has_pose) {
+      if (last_pose_ns_ && result_.end_ns > *last_pose_ns_) {
+        const double dt = seconds_between(*last_pose_ns_, result_.end_ns);
+        const bool still = (result_.pose.p - last_pose_p_).norm() < 0.02 * dt;
+        rest_ = still ? rest_ + dt : 0.0;
+        run_health_.longest_rest = std::max(run_health_.longest_rest, rest_);
+      }
+      last_pose_ns_ = result_.end_ns;
+      last_pose_p_ = result_.pose.p;
+    }
+    if (!camera_) return;
+    if (!last_image_ns_) last_image_ns_ = scan.start_ns;
+    if (result_.camera.has_image) {
+      last_image_ns_ = result_.camera.image_stamp_ns;
+      in_camera_gap_ = false;
+      return;
+    }
+    const double silent = seconds_between(*last_image_ns_, scan.end_ns);
+    if (silent <= settings_.max_camera_gap) return;
+    run_health_.longest_camera_gap = std::max(run_health_.longest_camera_gap, silent);
+    if (!in_camera_gap_) ++run_health_.camera_gaps;
+    in_camera_gap_ = true;
+  }
+
   void begin_frame(const LidarScan& scan) {
     result_.scan_id = next_scan_id_;
     result_.start_ns = scan.start_ns;
@@ -154,6 +201,9 @@ class Pipeline {
     result_.late_labels.clear();
     result_.timing = {};
     result_.counts = {};
+    result_.inconsistent = false;
+    result_.restarted = false;
+    result_.camera = CameraFrameInfo{};  // a scan that gets no pose uses no image either
     world_.clear();
     times_.clear();
     intensity_.clear();
@@ -231,6 +281,7 @@ class Pipeline {
       for (std::size_t i = 0; i < labels_.size(); ++i)
         use_mask_[i] = labels_[i] == dynamic::Label::kStatic ? 1 : 0;
       const lio::UpdateResult update = estimator_->update(use_mask_);
+      result_.inconsistent = !update.consistent;
       result_.counts.residuals = static_cast<std::size_t>(std::max(0, update.residuals));
       map_built_this_frame_ = update.map_initialised;
       T_upd_ = estimator_->pose();
@@ -418,6 +469,13 @@ class Pipeline {
   std::vector<Eigen::Vector3f> static_W_, masked_W_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
   bool map_built_this_frame_ = false;
+  PipelineHealth run_health_;
+  std::optional<TimeNs> last_image_ns_;
+  bool in_camera_gap_ = false;
+  int restarts_seen_ = 0;
+  std::optional<TimeNs> last_pose_ns_;
+  Eigen::Vector3d last_pose_p_ = Eigen::Vector3d::Zero();
+  double rest_ = 0.0;
   std::deque<ScanIndex> recent_scans_;
   FrameResult result_;
 };

@@ -23,6 +23,11 @@ struct PipelineSettings {
   /// still uses the static points only.
   bool dynamic_patch_mask = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
+  /// With a camera in the calibration, longer stretches without an image are reported [s].
+  double max_camera_gap = 0.5;
+  /// Scans with a larger share of valid points labelled dynamic are reported [0..1]: an
+  /// office walk has up to 8 % movers, the --crowd walk up to 26 % (generator truth).
+  double crowded_share = 0.15;
   lio::EstimatorSettings lio;
   dynamic::DetectorSettings detector;
   map::ColoredMapSettings output_map;

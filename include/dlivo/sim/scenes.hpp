@@ -19,8 +19,11 @@ namespace dlivo::sim {
 
 struct LayoutOptions {
   std::string scene = "office";  ///< office, corridor, poster_wall, street
-  std::string motion = "walk";   ///< fixed, walk, drive (drive: street only)
-  double seconds = 10.0;         ///< sequence length [s]; movers and long scenes cover it
+  /// fixed, walk, drive (drive: street only); walk-rest (a walk that stops 2 s after the
+  /// speed-up and stays at rest to the end), walk-spin (a walk with a sudden 90 degree turn in
+  /// 0.3 s, peak 9.8 rad/s, 1.5 s after the speed-up) for robustness runs.
+  std::string motion = "walk";
+  double seconds = 10.0;  ///< sequence length [s]; movers and long scenes cover it
   std::uint64_t seed = 1;
   bool movers = true;  ///< pedestrians (and cars outdoors)
   bool crowd = false;  ///< extra pedestrians crossing close in front of the sensor
@@ -84,8 +87,10 @@ inline void walk_settings(TrajectorySettings& t, Rng& rng) {
 /// Build the layout of `o.scene` for `o.motion`; fully determined by the options.
 inline Layout make_layout(const LayoutOptions& o) {
   DLIVO_ENSURE(o.seconds > 0.0, "layout: seconds must be positive");
-  DLIVO_ENSURE(o.motion == "fixed" || o.motion == "walk" || o.motion == "drive",
-               "layout: unknown motion '" + o.motion + "' (fixed, walk, drive)");
+  const bool walk = o.motion == "walk" || o.motion == "walk-rest" || o.motion == "walk-spin";
+  DLIVO_ENSURE(
+      walk || o.motion == "fixed" || o.motion == "drive",
+      "layout: unknown motion '" + o.motion + "' (fixed, walk, walk-rest, walk-spin, drive)");
   DLIVO_ENSURE(o.motion != "drive" || o.scene == "street",
                "layout: motion drive needs scene street (indoor scenes have no road)");
   Rng rng(o.seed, stream::kScene);
@@ -93,7 +98,7 @@ inline Layout make_layout(const LayoutOptions& o) {
   Layout out;
   detail::SceneFrame frame;  // scene-frame start of the sensor and patrol routes
   TrajectorySettings& t = out.trajectory;
-  if (o.motion == "walk") detail::walk_settings(t, rng);
+  if (walk) detail::walk_settings(t, rng);
   if (o.motion == "fixed") {
     t.roll0 = rng.uniform(-0.02, 0.02);
     t.pitch0 = rng.uniform(-0.02, 0.02);
@@ -101,14 +106,14 @@ inline Layout make_layout(const LayoutOptions& o) {
   const double travel = (o.motion == "drive" ? 9.0 : 1.3) * o.seconds;  // upper bound [m]
   if (o.scene == "office") {
     frame = detail::build_office(out.world.scene, rng);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kEllipse;
       t.a = 3.5;
       t.b = 2.5;
     }
   } else if (o.scene == "corridor") {
     frame = detail::build_corridor(out.world.scene, rng, travel);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kWeave;
       t.a = 0.15;
       t.b = 2 * 3.14159265358979323846 / 12.0;
@@ -116,7 +121,7 @@ inline Layout make_layout(const LayoutOptions& o) {
     }
   } else if (o.scene == "poster_wall") {
     frame = detail::build_poster_wall(out.world.scene, rng);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kLissajous;
       t.a = 2.0;
       t.b = 0.4;
@@ -125,7 +130,7 @@ inline Layout make_layout(const LayoutOptions& o) {
     }
   } else if (o.scene == "street") {
     frame = detail::build_street(out.world.scene, rng, travel);
-    if (o.motion == "walk") {
+    if (walk) {
       t.path = TrajectorySettings::Path::kWeave;
       t.a = 0.2;
       t.b = 2 * 3.14159265358979323846 / 15.0;
@@ -146,6 +151,15 @@ inline Layout make_layout(const LayoutOptions& o) {
   } else {
     DLIVO_ENSURE(false,
                  "layout: unknown scene '" + o.scene + "' (office, corridor, poster_wall, street)");
+  }
+  if (o.motion == "walk-rest") {
+    t.pause_at = t.rest + t.ramp + 2.0;
+    t.pause_duration = 2.0 * o.seconds;  // to the end of the sequence
+  }
+  if (o.motion == "walk-spin") {
+    t.spin_at = t.rest + t.ramp + 1.5;
+    t.spin_duration = 0.3;
+    t.spin_angle = 0.5 * 3.14159265358979323846;
   }
   out.sensor_height = frame.height - frame.ground;
   if (o.movers) detail::add_scene_movers(out.world.movers, frame, o.seconds, mover_rng);

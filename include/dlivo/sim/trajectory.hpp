@@ -1,5 +1,6 @@
-// Analytic sensor trajectories (fixed, handheld walk, vehicle drive) with exact velocity,
-// acceleration and body angular rate at any time, starting at rest at the world origin.
+// Analytic sensor trajectories (fixed, handheld walk, vehicle drive; optionally a long stop or
+// a sudden fast spin) with exact velocity, acceleration and body angular rate at any time,
+// starting at rest at the world origin.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -50,6 +51,17 @@ struct TrajectorySettings {
   double wiggle_amplitude = 0.0;     ///< roll / pitch / yaw wiggle amplitude [rad]
   double wiggle_hz = 0.35;           ///< base wiggle frequency [Hz]; the three axes use multiples
   double wiggle_phase = 0.0;         ///< phase offset of the wiggles [rad]
+  /// A stop on the way (robustness runs: a sensor at rest for a long time): from `pause_at`
+  /// the speed ramps down over `ramp`, stays zero for `pause_duration`, then ramps up again.
+  /// Negative: no stop [s].
+  double pause_at = -1.0;
+  double pause_duration = 0.0;  ///< [s]
+  /// A sudden fast turn (robustness runs): an extra yaw of `spin_angle` added from `spin_at`
+  /// over `spin_duration` with a quintic smoothstep, whose peak rate is 1.875 times the mean
+  /// rate. Negative spin_at: no spin [s].
+  double spin_at = -1.0;
+  double spin_duration = 0.3;  ///< [s]
+  double spin_angle = 0.0;     ///< [rad]
 };
 
 class Trajectory {
@@ -59,6 +71,10 @@ class Trajectory {
     DLIVO_ENSURE(s.rest >= 0.0 && s.ramp > 0.0, "trajectory: rest must be >= 0 and ramp > 0");
     DLIVO_ENSURE(s.path != TrajectorySettings::Path::kEllipse || (s.a > 0 && s.b > 0),
                  "trajectory: ellipse semi-axes must be positive");
+    DLIVO_ENSURE(s.pause_at < 0.0 || (s.pause_at >= s.rest + s.ramp && s.pause_duration >= 0.0),
+                 "trajectory: a pause must start after the speed-up and last >= 0 s");
+    DLIVO_ENSURE(s.spin_at < 0.0 || s.spin_duration > 0.0,
+                 "trajectory: a spin must last more than 0 s");
   }
 
   const TrajectorySettings& settings() const { return s_; }
@@ -92,6 +108,11 @@ class Trajectory {
     const Wave wr = wave(0.5 * w, 2.3 * hz, ph + 2.0, t, g);
     yaw += wy.f;
     dyaw += wy.df;
+    if (s_.spin_at >= 0.0) {
+      const Ramp sp = smoothstep(t, s_.spin_at, s_.spin_duration);
+      yaw += s_.spin_angle * sp.value;
+      dyaw += s_.spin_angle * sp.rate;
+    }
     const double pitch = s_.pitch0 + wp.f, dpitch = wp.df;
     const double roll = s_.roll0 + wr.f, droll = wr.df;
     out.R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
@@ -111,14 +132,27 @@ class Trajectory {
   struct Ramp {
     double value = 0, integral = 0, rate = 0, rate2 = 0;
   };
+  /// The speed profile: up at `rest`; with a pause, down at pause_at and up again after it.
+  /// Sums of smoothsteps, so value, integral and rates add up exactly.
   Ramp ramp(double t) const {
+    Ramp r = smoothstep(t, s_.rest, s_.ramp);
+    if (s_.pause_at >= 0.0) {
+      const Ramp down = smoothstep(t, s_.pause_at, s_.ramp);
+      const Ramp up = smoothstep(t, s_.pause_at + s_.ramp + s_.pause_duration, s_.ramp);
+      r.value += up.value - down.value;
+      r.integral += up.integral - down.integral;
+      r.rate += up.rate - down.rate;
+      r.rate2 += up.rate2 - down.rate2;
+    }
+    return r;
+  }
+  static Ramp smoothstep(double t, double start, double T) {
     Ramp r;
-    const double T = s_.ramp;
-    const double u = (t - s_.rest) / T;
+    const double u = (t - start) / T;
     if (u <= 0.0) return r;
     if (u >= 1.0) {
       r.value = 1.0;
-      r.integral = T * 0.5 + (t - s_.rest - T);  // integral of the smoothstep over [0, 1] is 1/2
+      r.integral = T * 0.5 + (t - start - T);  // integral of the smoothstep over [0, 1] is 1/2
       return r;
     }
     const double u2 = u * u, u3 = u2 * u;

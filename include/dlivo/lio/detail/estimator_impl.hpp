@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <type_traits>
 
 #include <dlivo/lio/estimator.hpp>
 
@@ -39,6 +42,10 @@ void EstimatorT<State_>::add_imu(const ImuSample& sample) {
     ++health_.imu_gaps;
     health_.longest_imu_gap = std::max(health_.longest_imu_gap, gap);
   }
+  const double rate = sample.gyro.norm();
+  health_.peak_rotation_rate = std::max(health_.peak_rotation_rate, rate);
+  if (rate > s_.fast_rotation_rate && !in_fast_rotation_) ++health_.fast_rotations;
+  in_fast_rotation_ = rate > s_.fast_rotation_rate;
   // LiDAR dropout: keep the buffer short by propagating its old part on IMU only. The state
   // stays half of max_imu_buffer behind the newest sample, so a late scan is still predicted.
   if (initialised_ && imu_.span() > s_.max_imu_buffer) {
@@ -82,7 +89,122 @@ bool EstimatorT<State_>::try_initialise(const LidarScan& scan) {
   // then compensated with the IMU like every other.
   t_state_ = std::max(scan.start_ns, imu_.front().stamp_ns);
   initialised_ = true;
+  good_x_ = x;  // the rest pose is the first good state a restart can return to
+  good_t_ = t_state_;
+  rotation_since_good_.setIdentity();
+  have_good_ = true;
   return true;
+}
+
+template <typename State_>
+bool EstimatorT<State_>::note_scan(const LidarScan& scan) {
+  // A scan not ending after the previous one is a duplicate or arrived out of order: the
+  // state has moved past it, and its points would be compensated with the wrong motion.
+  if (have_last_scan_ && scan.end_ns <= last_scan_end_) {
+    ++health_.scans_rejected;
+    return false;
+  }
+  if (have_last_scan_) {
+    const double gap = seconds_between(last_scan_end_, scan.start_ns);
+    if (gap > s_.max_lidar_gap) {
+      ++health_.lidar_gaps;
+      health_.longest_lidar_gap = std::max(health_.longest_lidar_gap, gap);
+    }
+  }
+  last_scan_end_ = scan.end_ns;
+  have_last_scan_ = true;
+  for (const LidarPoint& pt : scan.points)
+    if (!pt.p.allFinite()) ++health_.nonfinite_points;
+  return true;
+}
+
+template <typename State_>
+bool EstimatorT<State_>::check_health() {
+  if (!initialised_ || !s_.divergence.enabled) return false;
+  const DivergenceSettings& d = s_.divergence;
+  const State& x = filter_.state();
+  const Covariance& P = filter_.covariance();
+  const Eigen::Vector3d v = x.template get<imu::Velocity>().vec();
+  constexpr int kP = State::template offset<imu::Position>();
+  const double pos_var = P.template block<3, 3>(kP, kP).diagonal().maxCoeff();
+  char reason[160] = {0};
+  if (!P.allFinite() || !v.allFinite() || !x.template get<imu::Position>().vec().allFinite() ||
+      !x.template get<imu::Rotation>().matrix().allFinite())
+    std::snprintf(reason, sizeof reason, "non-finite state or covariance");
+  else if (v.norm() > d.max_speed)
+    std::snprintf(reason, sizeof reason, "speed %.1f m/s above %.1f m/s", v.norm(), d.max_speed);
+  else if (pos_var > d.max_position_std * d.max_position_std)
+    std::snprintf(reason, sizeof reason, "position std %.1f m above %.1f m", std::sqrt(pos_var),
+                  d.max_position_std);
+  if (reason[0] == 0) return false;
+  restart(reason);
+  return true;
+}
+
+template <typename State_>
+void EstimatorT<State_>::restart(const std::string& reason) {
+  ++health_.divergences;
+  health_.last_divergence = reason;
+  // Back to the last confirmed state, moved on with its own velocity over the time lost:
+  // biases and gravity were fine then, and the map still holds the scene around that pose.
+  State x = good_x_;
+  if (rotation_since_good_.allFinite()) {
+    using Rot = std::decay_t<decltype(x.template get<imu::Rotation>())>;
+    x.template get<imu::Rotation>() =
+        Rot(Eigen::Matrix3d(x.template get<imu::Rotation>().matrix() * rotation_since_good_));
+  }
+  const double dt = seconds_between(good_t_, t_state_);
+  Eigen::Vector3d& p = x.template get<imu::Position>().vec();
+  const Eigen::Vector3d v = x.template get<imu::Velocity>().vec();
+  if (dt > 0.0 && (v * dt).allFinite()) p += v * dt;
+  const DivergenceSettings& d = s_.divergence;
+  imu::InitialUncertainty u = s_.init_uncertainty;
+  u.rotation = d.restart_rotation_std;
+  u.position = d.restart_position_std;
+  u.velocity = d.restart_velocity_std;
+  Covariance P = imu::make_initial_covariance<State>(u);
+  if constexpr (State::template contains<imu::InverseExposure>()) {
+    constexpr int o = State::template offset<imu::InverseExposure>();
+    P(o, o) = s_.init_exposure_std * s_.init_exposure_std;
+  }
+  filter_.reset(x, P);
+  inconsistent_run_ = 0;
+  ++health_.restarts;
+  // A second restart without a consistent scan in between: the last good pose does not fit
+  // the map either (lost in an unmapped place, or the map itself is wrong). Start a new map
+  // from the next scan, as at initialisation: local odometry again instead of none.
+  if (++restarts_in_a_row_ >= 2) {
+    map_.clear();
+    ++health_.map_resets;
+  }
+}
+
+template <typename State_>
+void EstimatorT<State_>::judge(UpdateResult& res) {
+  const DivergenceSettings& d = s_.divergence;
+  if (!d.enabled || res.map_initialised || res.update_points < d.min_points_to_judge) return;
+  res.consistent = res.match_share >= d.min_match_share &&
+                   res.normalised_innovation <= d.max_normalised_innovation;
+  if (!res.consistent) {
+    ++health_.inconsistent_scans;
+    // A single odd scan still joins the map (a new area, a turn: skipping it would leave the
+    // map behind the sensor); from the second in a row the pose is doubtful and the scan
+    // stays out, so the map a restart returns to is not corrupted.
+    scan_inconsistent_ = ++inconsistent_run_ >= 2;
+    if (inconsistent_run_ >= d.inconsistent_scans) {
+      restart(std::to_string(inconsistent_run_) + " consecutive scans inconsistent with the map");
+      return;
+    }
+  } else {
+    inconsistent_run_ = 0;
+    restarts_in_a_row_ = 0;
+    if (res.updated) {
+      good_x_ = filter_.state();
+      good_t_ = t_state_;
+      rotation_since_good_.setIdentity();
+    }
+  }
+  check_health();
 }
 
 template <typename State_>
@@ -102,8 +224,14 @@ void EstimatorT<State_>::propagate(TimeNs stamp, bool record) {
     return;
   }
   if (record) history_.clear();
+  const Eigen::Matrix3d R_before = filter_.state().template get<imu::Rotation>().matrix();
   propagator_.propagate(filter_, imu_.readings(t0_, calib_.imu.accel_scale), clock(t_state_),
                         clock(stamp), record ? &history_ : nullptr);
+  // The gyro's rotation since the last good state: propagation increments only, so a bad
+  // update or a corrupted attitude does not enter it; a restart turns the good pose by it.
+  rotation_since_good_ =
+      rotation_since_good_ *
+      (R_before.transpose() * filter_.state().template get<imu::Rotation>().matrix());
   if constexpr (State::template contains<imu::InverseExposure>()) {
     // The propagation carries tau unchanged; its random walk lets it drift between images.
     constexpr int o = State::template offset<imu::InverseExposure>();
@@ -130,13 +258,16 @@ bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
     have_t0_ = true;
   }
   have_scan_ = false;
+  if (!note_scan(scan)) return false;
   if (!initialised_ && !try_initialise(scan)) return false;
   if (imu_.empty() || imu_.back().stamp_ns < scan.end_ns) ++health_.imu_lagging_scans;
   propagate(scan.end_ns, true);
+  if (check_health()) propagate(scan.end_ns, true);  // the restart's one-node track
   out.T_WB = pose();
   out.stamp_ns = scan.end_ns;
   out.time = clock(scan.end_ns);
   lidar::range_filter(scan.points, range_, valid_);
+  if (valid_.empty()) ++health_.empty_scans;
   lidar::undistort(scan, valid_, clock(scan.start_ns), history_.samples(), out.T_WB,
                    calib_.lidar.T_imu_lidar, points_);
   out.points = points_;
@@ -147,6 +278,7 @@ bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
 template <typename State_>
 UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mask) {
   UpdateResult res;
+  scan_inconsistent_ = false;
   if (!have_scan_) return res;
   // Every per-scan buffer is reserved to the scan size: no allocation once the largest scan
   // has been seen.
@@ -200,6 +332,9 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
       R_assoc = R;
       p_assoc = p;
       ++res.associations;
+      if (eq.iteration() == 0 && !update_points_.empty())
+        res.match_share =
+            static_cast<double>(p2p_.matches().size()) / static_cast<double>(update_points_.size());
       if (eq.iteration() == 0 && static_cast<int>(p2p_.matches().size()) < s_.min_residuals) {
         enough = false;
         return;  // no rows: the filter keeps the prediction
@@ -207,7 +342,7 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
     }
     const double gate =
         eq.iteration() == 0 ? s_.first_association_gate : s_.point_to_plane.max_residual;
-    double sum2 = 0.0;
+    double sum2 = 0.0, nis = 0.0;
     int used = 0;
     for (const PlaneMatch& m : p2p_.matches()) {
       const Eigen::Vector3d pb = update_points_[m.point].cast<double>();
@@ -216,14 +351,17 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
       if (std::abs(r) > gate) continue;
       eq.add(kPose, point_to_plane_jacobian<double>(pb, R, n), r, static_cast<double>(m.weight));
       sum2 += r * r;
+      nis += static_cast<double>(m.weight) * r * r;
       ++used;
     }
+    if (eq.iteration() == 0) res.normalised_innovation = used > 0 ? nis / used : 0.0;
     res.residuals = used;
     res.rms_residual = used > 0 ? std::sqrt(sum2 / used) : 0.0;
   };
   const filter::UpdateReport rep = filter_.update(model);
   if (!enough || !rep.updated) {
     ++health_.skipped_updates;
+    judge(res);
     return res;
   }
   res.updated = true;
@@ -233,6 +371,7 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
   res.weakest_translation_axis = eig.eigenvectors().col(0);
   res.iterations = rep.iterations;
   res.converged = rep.converged;
+  judge(res);
   return res;
 }
 
@@ -252,11 +391,15 @@ Eigen::Isometry3d EstimatorT<State_>::motion_offset(TimeNs stamp) const {
 
 template <typename State_>
 void EstimatorT<State_>::insert(const std::vector<Eigen::Vector3f>& world_points) {
+  if (scan_inconsistent_) return;  // placed with a pose the map disagreed with
   map_.insert(world_points, filter_.state().template get<imu::Position>().vec());
 }
 
 template <typename State_>
 void EstimatorT<State_>::insert_update_points() {
+  // A scan inconsistent with the map is placed with a doubtful pose: inserting it would
+  // corrupt the map that a restart relies on.
+  if (scan_inconsistent_) return;
   const Eigen::Isometry3d T = pose();
   world_.clear();
   for (const auto& p : update_points_) world_.push_back((T * p.cast<double>()).cast<float>());
