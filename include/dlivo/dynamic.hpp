@@ -12,7 +12,7 @@
 #include <dlivo/dynamic/recent_voxels.hpp>
 #include <dlivo/dynamic/settings.hpp>
 #include <dlivo/dynamic/short_term_map.hpp>
-#include <dlivo/dynamic/stable_readings.hpp>
 #include <dlivo/dynamic/st_classifier.hpp>
 #include <dlivo/dynamic/st_normal.hpp>
+#include <dlivo/dynamic/stable_readings.hpp>
 #include <dlivo/dynamic/temporal_bins.hpp>
