@@ -31,7 +31,7 @@ def namespace_of(text):
 
 def parse_struct(lines, start):
     """Fields of the struct opening at lines[start]; returns (fields, index after the struct)."""
-    fields, doc, stmt = [], [], ""
+    fields, doc, stmt, shared = [], [], "", ""
     depth = lines[start].count("{") - lines[start].count("}")
     i = start + 1
     while i < len(lines) and depth > 0:
@@ -49,7 +49,7 @@ def parse_struct(lines, start):
             doc.append(line[3:].strip())
             continue
         if not line:
-            doc = []
+            doc, shared = [], ""
             continue
         if line.startswith("//") or line.startswith("#"):
             continue
@@ -66,9 +66,13 @@ def parse_struct(lines, start):
             doc = []
             continue
         default = m.group("eq") if m.group("eq") is not None else m.group("brace")
+        text = " ".join(doc + ([trail] if trail else []))
+        if not text and shared:  # one block comment above a group of fields documents them all
+            text = shared
         fields.append({"type": " ".join(m.group("type").split()), "name": m.group("name"),
                        "default": default.strip() if default is not None else None,
-                       "doc": " ".join(doc + ([trail] if trail else []))})
+                       "doc": text})
+        shared = " ".join(doc) if doc else (shared if not trail else "")
         doc = []
     return fields, i
 

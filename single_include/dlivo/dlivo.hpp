@@ -1743,7 +1743,7 @@ class RecentVoxels {
 namespace dlivo::dynamic {
 
 struct MoverMemorySettings {
-  bool enabled = true;
+  bool enabled = true;      ///< false: no memory; a mover that stops reads static at once
   double duration = 3.0;    ///< a confirmed mover stays dynamic this long after it stops [s]
   double voxel_size = 0.2;  ///< voxel of the memory [m]
 };
@@ -8942,7 +8942,7 @@ namespace dlivo::lio {
 /// from the last pose a scan confirmed (constant-velocity extrapolated to now) with an
 /// inflated covariance, instead of handing out poses that only get worse.
 struct DivergenceSettings {
-  bool enabled = true;
+  bool enabled = true;  ///< false: divergence is neither detected nor handled
   /// Faster than any handheld rig or road vehicle we support: a velocity state beyond it is
   /// an integration that ran away [m/s].
   double max_speed = 40.0;
@@ -14310,7 +14310,7 @@ namespace dlivo::sim {
 
 struct Texture {
   enum class Kind : std::uint8_t { kSolid, kChecker, kStripes, kTiles, kNoise, kPosters };
-  Kind kind = Kind::kSolid;
+  Kind kind = Kind::kSolid;              ///< the pattern
   Eigen::Vector3f c0{0.6f, 0.6f, 0.6f};  ///< first colour, linear RGB in [0, 1]
   Eigen::Vector3f c1{0.8f, 0.8f, 0.8f};  ///< second colour, linear RGB in [0, 1]
   double scale = 0.5;                    ///< pattern period (cell, stripe, tile, noise) [m]
@@ -14469,7 +14469,7 @@ struct MoverPart {
 
 struct Mover {
   enum class Kind : std::uint8_t { kPedestrian, kCar };
-  Kind kind = Kind::kPedestrian;
+  Kind kind = Kind::kPedestrian;  ///< pedestrian or car
   /// Path knots in the world x-y plane, strictly increasing times [s]; equal consecutive
   /// positions make a stop. The mover exists only from the first to the last knot time (a
   /// pedestrian of a crowd appears for one crossing), see active().
@@ -15162,7 +15162,7 @@ struct TrajectorySettings {
     kWeave,      ///< along +x with a lateral weave (s, A (1 - cos(k s)))
     kLissajous,  ///< side to side in front of a wall (b (1 - cos(2 s/a)), a sin(s/a))
   };
-  Path path = Path::kFixed;
+  Path path = Path::kFixed;          ///< the path's shape (see Path)
   double a = 3.0;                    ///< ellipse / lissajous semi-axis [m]; weave amplitude A [m]
   double b = 2.4;                    ///< ellipse / lissajous second semi-axis [m]; weave k [rad/m]
   bool heading_follows_path = true;  ///< yaw = path tangent (else yaw stays 0 plus wiggle)
@@ -15444,7 +15444,7 @@ struct LidarRay {
 
 struct LidarPatternSettings {
   enum class Kind { kSpinning, kRosette, kMid360 };
-  Kind kind = Kind::kSpinning;
+  Kind kind = Kind::kSpinning;   ///< spinning, Avia rosette or Mid-360 pattern
   std::string model = "os1-32";  ///< name written to calib.yaml
   double rate_hz = 10.0;         ///< scans per second [Hz]
   int firings = 1024;            ///< firing times per scan (columns of a spinning LiDAR)
@@ -15452,7 +15452,7 @@ struct LidarPatternSettings {
   double min_range = 0.3;        ///< [m]
   double max_range = 100.0;      ///< [m]
   double range_noise = 0.015;    ///< one-sigma range noise [m]
-  // Field of view, for the documented-FoV checks: azimuth and elevation limits [deg].
+  /// Field of view, for the documented-FoV checks: azimuth and elevation limits [deg].
   double az_min = -180.0, az_max = 180.0, el_min = -22.5, el_max = 22.5;
 };
 
@@ -15862,10 +15862,10 @@ struct LayoutOptions {
   /// speed-up and stays at rest to the end), walk-spin (a walk with a sudden 90 degree turn in
   /// 0.3 s, peak 9.8 rad/s, 1.5 s after the speed-up) for robustness runs.
   std::string motion = "walk";
-  double seconds = 10.0;  ///< sequence length [s]; movers and long scenes cover it
-  std::uint64_t seed = 1;
-  bool movers = true;  ///< pedestrians (and cars outdoors)
-  bool crowd = false;  ///< extra pedestrians crossing close in front of the sensor
+  double seconds = 10.0;   ///< sequence length [s]; movers and long scenes cover it
+  std::uint64_t seed = 1;  ///< random seed of movers, noise and textures
+  bool movers = true;      ///< pedestrians (and cars outdoors)
+  bool crowd = false;      ///< extra pedestrians crossing close in front of the sensor
 };
 
 /// A scene in the world frame (origin = body at t = 0, yaw 0 along +x, z up) with its movers
@@ -16021,11 +16021,11 @@ inline Layout make_layout(const LayoutOptions& o) {
 namespace dlivo::sim {
 
 struct SequenceSpec {
-  std::string scene = "office";  ///< office, corridor, poster_wall, street
-  std::string lidar = "os1-32";  ///< os1-32, avia, mid360
-  std::string motion = "walk";   ///< fixed, walk, drive (street only), walk-rest, walk-spin
-  double seconds = 10.0;         ///< duration [s]; scans = floor(seconds * 10)
-  std::uint64_t seed = 1;
+  std::string scene = "office";    ///< office, corridor, poster_wall, street
+  std::string lidar = "os1-32";    ///< os1-32, avia, mid360
+  std::string motion = "walk";     ///< fixed, walk, drive (street only), walk-rest, walk-spin
+  double seconds = 10.0;           ///< duration [s]; scans = floor(seconds * 10)
+  std::uint64_t seed = 1;          ///< random seed of movers, noise and textures
   bool movers = true;              ///< pedestrians (and cars in the street)
   bool camera = true;              ///< render a 640 x 480 RGB frame at every scan end
   bool crowd = false;              ///< extra pedestrians crossing close in front of the sensor

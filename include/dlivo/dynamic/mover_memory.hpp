@@ -16,7 +16,7 @@
 namespace dlivo::dynamic {
 
 struct MoverMemorySettings {
-  bool enabled = true;
+  bool enabled = true;      ///< false: no memory; a mover that stops reads static at once
   double duration = 3.0;    ///< a confirmed mover stays dynamic this long after it stops [s]
   double voxel_size = 0.2;  ///< voxel of the memory [m]
 };

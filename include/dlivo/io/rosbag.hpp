@@ -74,8 +74,9 @@ struct BagReaderOptions {
   std::filesystem::path config;
   /// Per-point time of PointCloud2 fields (Livox CustomMsg always has offset_time in ns).
   PcdTimeOptions time;
-  ImuAccelUnit accel_unit = ImuAccelUnit::kFromCalibration;
-  BagScanStamp scan_stamp = BagScanStamp::kHeaderIsStart;
+  ImuAccelUnit accel_unit = ImuAccelUnit::kFromCalibration;  ///< unit of the IMU's accelerations
+  BagScanStamp scan_stamp = BagScanStamp::kHeaderIsStart;    ///< what a scan's header stamp marks
+  /// Livox CustomMsg: point times count from the header stamp or from the message's timebase.
   LivoxTimeBase livox_time_base = LivoxTimeBase::kHeaderStamp;
   CalibrationYamlOptions calibration_yaml;  ///< validation tolerances of the config
 };

@@ -13,7 +13,7 @@ namespace dlivo::lio {
 /// from the last pose a scan confirmed (constant-velocity extrapolated to now) with an
 /// inflated covariance, instead of handing out poses that only get worse.
 struct DivergenceSettings {
-  bool enabled = true;
+  bool enabled = true;  ///< false: divergence is neither detected nor handled
   /// Faster than any handheld rig or road vehicle we support: a velocity state beyond it is
   /// an integration that ran away [m/s].
   double max_speed = 40.0;

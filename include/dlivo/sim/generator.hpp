@@ -24,11 +24,11 @@
 namespace dlivo::sim {
 
 struct SequenceSpec {
-  std::string scene = "office";  ///< office, corridor, poster_wall, street
-  std::string lidar = "os1-32";  ///< os1-32, avia, mid360
-  std::string motion = "walk";   ///< fixed, walk, drive (street only), walk-rest, walk-spin
-  double seconds = 10.0;         ///< duration [s]; scans = floor(seconds * 10)
-  std::uint64_t seed = 1;
+  std::string scene = "office";    ///< office, corridor, poster_wall, street
+  std::string lidar = "os1-32";    ///< os1-32, avia, mid360
+  std::string motion = "walk";     ///< fixed, walk, drive (street only), walk-rest, walk-spin
+  double seconds = 10.0;           ///< duration [s]; scans = floor(seconds * 10)
+  std::uint64_t seed = 1;          ///< random seed of movers, noise and textures
   bool movers = true;              ///< pedestrians (and cars in the street)
   bool camera = true;              ///< render a 640 x 480 RGB frame at every scan end
   bool crowd = false;              ///< extra pedestrians crossing close in front of the sensor

@@ -20,7 +20,7 @@ struct LidarRay {
 
 struct LidarPatternSettings {
   enum class Kind { kSpinning, kRosette, kMid360 };
-  Kind kind = Kind::kSpinning;
+  Kind kind = Kind::kSpinning;   ///< spinning, Avia rosette or Mid-360 pattern
   std::string model = "os1-32";  ///< name written to calib.yaml
   double rate_hz = 10.0;         ///< scans per second [Hz]
   int firings = 1024;            ///< firing times per scan (columns of a spinning LiDAR)
@@ -28,7 +28,7 @@ struct LidarPatternSettings {
   double min_range = 0.3;        ///< [m]
   double max_range = 100.0;      ///< [m]
   double range_noise = 0.015;    ///< one-sigma range noise [m]
-  // Field of view, for the documented-FoV checks: azimuth and elevation limits [deg].
+  /// Field of view, for the documented-FoV checks: azimuth and elevation limits [deg].
   double az_min = -180.0, az_max = 180.0, el_min = -22.5, el_max = 22.5;
 };
 

@@ -29,7 +29,7 @@ struct MoverPart {
 
 struct Mover {
   enum class Kind : std::uint8_t { kPedestrian, kCar };
-  Kind kind = Kind::kPedestrian;
+  Kind kind = Kind::kPedestrian;  ///< pedestrian or car
   /// Path knots in the world x-y plane, strictly increasing times [s]; equal consecutive
   /// positions make a stop. The mover exists only from the first to the last knot time (a
   /// pedestrian of a crowd appears for one crossing), see active().

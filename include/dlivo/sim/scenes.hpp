@@ -23,10 +23,10 @@ struct LayoutOptions {
   /// speed-up and stays at rest to the end), walk-spin (a walk with a sudden 90 degree turn in
   /// 0.3 s, peak 9.8 rad/s, 1.5 s after the speed-up) for robustness runs.
   std::string motion = "walk";
-  double seconds = 10.0;  ///< sequence length [s]; movers and long scenes cover it
-  std::uint64_t seed = 1;
-  bool movers = true;  ///< pedestrians (and cars outdoors)
-  bool crowd = false;  ///< extra pedestrians crossing close in front of the sensor
+  double seconds = 10.0;   ///< sequence length [s]; movers and long scenes cover it
+  std::uint64_t seed = 1;  ///< random seed of movers, noise and textures
+  bool movers = true;      ///< pedestrians (and cars outdoors)
+  bool crowd = false;      ///< extra pedestrians crossing close in front of the sensor
 };
 
 /// A scene in the world frame (origin = body at t = 0, yaw 0 along +x, z up) with its movers

@@ -14,7 +14,7 @@ namespace dlivo::sim {
 
 struct Texture {
   enum class Kind : std::uint8_t { kSolid, kChecker, kStripes, kTiles, kNoise, kPosters };
-  Kind kind = Kind::kSolid;
+  Kind kind = Kind::kSolid;              ///< the pattern
   Eigen::Vector3f c0{0.6f, 0.6f, 0.6f};  ///< first colour, linear RGB in [0, 1]
   Eigen::Vector3f c1{0.8f, 0.8f, 0.8f};  ///< second colour, linear RGB in [0, 1]
   double scale = 0.5;                    ///< pattern period (cell, stripe, tile, noise) [m]

@@ -37,7 +37,7 @@ struct TrajectorySettings {
     kWeave,      ///< along +x with a lateral weave (s, A (1 - cos(k s)))
     kLissajous,  ///< side to side in front of a wall (b (1 - cos(2 s/a)), a sin(s/a))
   };
-  Path path = Path::kFixed;
+  Path path = Path::kFixed;          ///< the path's shape (see Path)
   double a = 3.0;                    ///< ellipse / lissajous semi-axis [m]; weave amplitude A [m]
   double b = 2.4;                    ///< ellipse / lissajous second semi-axis [m]; weave k [rad/m]
   bool heading_follows_path = true;  ///< yaw = path tangent (else yaw stays 0 plus wiggle)
