@@ -251,7 +251,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-vio", o.no_vio, "no photometric (camera) update; the map is still coloured");
   app.add_flag("--no-dynamic-patch-mask", o.no_dynamic_patch_mask,
                "ablation: the camera branch treats every LiDAR point as static (movers give "
-               "depth, map points and patches; the LIO still uses static points only)");
+               "depth, map points and patches; the LIO still leaves them out)");
   app.add_option("--vio-sigma", o.vio_sigma,
                  "photometric noise per pixel [intensity, 0..255] (default 10): larger trusts "
                  "the camera less against the LiDAR")

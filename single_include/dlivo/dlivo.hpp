@@ -2840,8 +2840,16 @@ struct StNormalSettings {
   /// Eigenvalues up to this multiple of the read one span an ambiguous normal [ratio]: if
   /// some direction in that span has |n_t| above the threshold, the reading is not trusted.
   double degeneracy_ratio = 2.0;
-  /// Eigenvalues below this are treated as zero when comparing them [m^2] (0.1 mm squared).
-  double eigenvalue_floor = 1e-8;
+  /// Spread the sensor's range noise alone gives a surface [m]: eigenvalues below its square
+  /// cannot be told apart, so the near-null span reaches degeneracy_ratio x max(lambda, noise^2).
+  /// It matters where each sweep samples a surface elsewhere (a moving sensor, a
+  /// non-repetitive pattern): a few scan lines over a wall, each sweep's a little further
+  /// along, fit a moving hyperplane a hair better than the wall. Where the sampling repeats (a
+  /// fixed sensor with a repeating pattern) the scan-sheet rule covers it instead, and the
+  /// floor stays at zero so thin movers keep a definite normal.
+  double noise_sigma = 0.02;
+  /// The LiDAR's pattern repeats from sweep to sweep (spinning sensors; false for Livox).
+  bool repeating_pattern = true;
   /// Scan-sheet rule (fixed sensor only): if the smallest eigenvalue is below this share of
   /// the next and its normal is within asin(sheet_cos) of perpendicular to the line of sight,
   /// the neighbours lie on one scan ring's cone, not on the surface; read the next normal.
@@ -2898,7 +2906,8 @@ Eigen::Matrix<Scalar, 4, 4> st_covariance(const search::TimedNeighbor* nb, int n
 }
 
 /// Decompose a 4D covariance and read its normal. `line_of_sight` points from the sensor to
-/// the query (any length); `sensor_static` enables the scan-sheet rule.
+/// the query (any length); `sensor_static` enables the scan-sheet rule and, with a repeating
+/// pattern, takes the noise floor away.
 template <typename Scalar>
 StNormal<Scalar> read_st_normal(const Eigen::Matrix<Scalar, 4, 4>& cov,
                                 const Eigen::Matrix<Scalar, 3, 1>& line_of_sight,
@@ -2908,7 +2917,9 @@ StNormal<Scalar> read_st_normal(const Eigen::Matrix<Scalar, 4, 4>& cov,
   const auto& val = out.eig.values;
   const auto& vec = out.eig.vectors;
   const Scalar los_norm = line_of_sight.norm();
-  const Scalar floor = Scalar(s.eigenvalue_floor);
+  const bool resampled = !(sensor_static && s.repeating_pattern);
+  const Scalar floor =
+      resampled ? std::max(Scalar(s.noise_sigma * s.noise_sigma), Scalar(1e-12)) : Scalar(1e-12);
   const Scalar tau = Scalar(s.unstable_threshold);
   // |cos| between the spatial part of eigenvector j and the line of sight.
   auto los_cos = [&](int j) {
@@ -8831,7 +8842,8 @@ void undistort(const LidarScan& scan, const std::vector<std::uint32_t>& indices,
 //   predict(scan, pred)      propagate to the scan end, undistort: body-frame points at scan
 //                            end with their input indices, and the predicted T_WB;
 //   update(use_mask)         iterated update with the selected points (the dynamic detector
-//                            decides which; an empty mask selects all of them);
+//                            decides which; an empty mask selects all of them); points
+//                            marked kRegisterOnly correct the pose but never enter the map;
 //   insert(world_points)     grow the long-term map with the static points (or
 //                            insert_update_points() for the downsampled points of update()).
 // The first scan after initialisation builds the map from itself (update() does it).
@@ -9795,6 +9807,13 @@ struct Prediction {
   double time = 0.0;                                       ///< scan end on the estimator clock [s]
 };
 
+/// Entries of update()'s use mask.
+enum PointUse : std::uint8_t {
+  kUnused = 0,          ///< not in the update (a mover)
+  kRegisterAndMap = 1,  ///< in the update, and in the map after it (static)
+  kRegisterOnly = 2,    ///< in the update only (undecided: it may still turn out a mover)
+};
+
 /// What update() did.
 struct UpdateResult {
   bool updated = false;          ///< the state was corrected
@@ -9842,14 +9861,16 @@ class EstimatorT {
   bool predict(const LidarScan& scan, Prediction& out);
 
   /// Iterated point-to-plane update with the points of the last predict() whose input index
-  /// i has use_mask[i] != 0 (use_mask empty: all). On the first scan builds the map instead.
+  /// i has use_mask[i] != kUnused (use_mask empty: all, as kRegisterAndMap). On the first scan
+  /// builds the map from the kRegisterAndMap points instead.
   UpdateResult update(const std::vector<std::uint8_t>& use_mask = {});
 
   /// Adds world points (static only) to the long-term map, seen from the current position.
   /// Both insertions skip the scan when the last update() judged it the second or later of a
   /// run of scans inconsistent with the map.
   void insert(const std::vector<Eigen::Vector3f>& world_points);
-  /// Adds the downsampled points used by the last update(), placed with the updated pose.
+  /// Adds the downsampled kRegisterAndMap points of the last update(), placed with the updated
+  /// pose.
   void insert_update_points();
 
   /// Checks the state now (finite, speed, covariance; DivergenceSettings) and restarts the
@@ -9923,6 +9944,8 @@ class EstimatorT {
   std::vector<std::uint32_t> valid_, selected_, down_;
   std::vector<lidar::UndistortedPoint> points_;
   std::vector<Eigen::Vector3f> update_points_, world_;
+  std::vector<std::uint8_t> selected_use_;  ///< PointUse of each selected_ point
+  std::vector<std::uint8_t> update_maps_;   ///< 1: this update point may enter the map
   imu::MotionHistory history_;
   // Divergence handling: the last state a consistent scan confirmed, and the run of
   // inconsistent scans since.
@@ -10226,22 +10249,31 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
   // Every per-scan buffer is reserved to the scan size: no allocation once the largest scan
   // has been seen.
   selected_.clear();
+  selected_use_.clear();
   selected_.reserve(points_.size());
+  selected_use_.reserve(points_.size());
   update_points_.reserve(points_.size());
+  update_maps_.reserve(points_.size());
   world_.reserve(points_.size());
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const std::uint32_t idx = points_[i].index;
-    if (use_mask.empty() || (idx < use_mask.size() && use_mask[idx] != 0))
-      selected_.push_back(static_cast<std::uint32_t>(i));
+    const std::uint8_t use = use_mask.empty()        ? std::uint8_t{kRegisterAndMap}
+                             : idx < use_mask.size() ? use_mask[idx]
+                                                     : std::uint8_t{kUnused};
+    if (use == kUnused) continue;
+    selected_.push_back(static_cast<std::uint32_t>(i));
+    selected_use_.push_back(use);
   }
   res.selected_points = static_cast<int>(selected_.size());
   downsampler_.select(
       selected_.size(),
       [&](std::size_t j) -> const Eigen::Vector3f& { return points_[selected_[j]].p; }, down_);
   update_points_.clear();
+  update_maps_.clear();
   float farthest = 0.0f;
   for (const std::uint32_t j : down_) {
     update_points_.push_back(points_[selected_[j]].p);
+    update_maps_.push_back(selected_use_[j] == kRegisterAndMap ? 1 : 0);
     farthest = std::max(farthest, update_points_.back().norm());
   }
   res.update_points = static_cast<int>(update_points_.size());
@@ -10249,8 +10281,9 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
   if (map_.empty()) {  // the first scan is the map
     const Eigen::Isometry3d T = pose();
     world_.clear();
-    for (const std::uint32_t i : selected_)
-      world_.push_back((T * points_[i].p.cast<double>()).cast<float>());
+    for (std::size_t j = 0; j < selected_.size(); ++j)
+      if (selected_use_[j] == kRegisterAndMap)
+        world_.push_back((T * points_[selected_[j]].p.cast<double>()).cast<float>());
     map_.insert(world_, T.translation());
     res.map_initialised = !map_.empty();
     return res;
@@ -10345,7 +10378,9 @@ void EstimatorT<State_>::insert_update_points() {
   if (scan_inconsistent_) return;
   const Eigen::Isometry3d T = pose();
   world_.clear();
-  for (const auto& p : update_points_) world_.push_back((T * p.cast<double>()).cast<float>());
+  for (std::size_t i = 0; i < update_points_.size(); ++i)
+    if (update_maps_[i] != 0)
+      world_.push_back((T * update_points_[i].cast<double>()).cast<float>());
   map_.insert(world_, T.translation());
 }
 
@@ -12661,8 +12696,9 @@ class KnownPoses {
 // ---- end dlivo/pipeline/known_poses.hpp ----
 // ---- begin dlivo/pipeline/pipeline.hpp ----
 // Pipeline<LidarTraits, CameraTraits>: the composed system. Per scan: motion compensation,
-// dynamic detection, the LIO update with static points, the VIO update with the scan's image
-// (dynamic patches excluded), the long-term map, the output map coloured from the image.
+// dynamic detection, the LIO update with static and pending points, the VIO update with the
+// scan's image (dynamic patches excluded), the long-term map, the output map coloured from the
+// image.
 //
 // Pose sources: the estimator (IMU + LiDAR odometry), or known poses (map cleaning with a
 // given trajectory; then IMU and camera may be absent). Feed IMU samples and images before the
@@ -12700,8 +12736,8 @@ class KnownPoses {
 // complete one). Required: kName, kPattern, kScanRateHz, kImuRateHz, kImuAccelScale,
 // kHorizontalFovDeg, kVerticalFovMinDeg, kVerticalFovMaxDeg, kBlindRange, kMaxRange,
 // kTimeField, kTimeUnit, kTimeIsAbsolute, kPointsPerScan. Optional default-setting overrides
-// (used when present, see settings_from_traits in pipeline/): kDownsampleVoxel, kMapVoxel,
-// kShortTermWindow.
+// (used when present, see default_settings in pipeline/settings.hpp): kDownsampleVoxel, kMapVoxel,
+// kShortTermWindow, kShortTermVoxel.
 
 #include <type_traits>
 
@@ -12796,6 +12832,13 @@ template <typename T>
 inline constexpr bool has_short_term_window_v = has_short_term_window<T>::value;
 
 template <typename T, typename = void>
+struct has_short_term_voxel : std::false_type {};
+template <typename T>
+struct has_short_term_voxel<T, std::void_t<decltype(T::kShortTermVoxel + 0.0)>> : std::true_type {};
+template <typename T>
+inline constexpr bool has_short_term_voxel_v = has_short_term_voxel<T>::value;
+
+template <typename T, typename = void>
 struct has_has_camera : std::false_type {};
 template <typename T>
 struct has_has_camera<T, std::void_t<decltype(T::kHasCamera)>> : std::true_type {};
@@ -12883,6 +12926,11 @@ constexpr double map_voxel_or(double fallback) {
 template <typename T>
 constexpr double short_term_window_or(double fallback) {
   if constexpr (detail::has_short_term_window_v<T>) return T::kShortTermWindow;
+  return fallback;
+}
+template <typename T>
+constexpr double short_term_voxel_or(double fallback) {
+  if constexpr (detail::has_short_term_voxel_v<T>) return T::kShortTermVoxel;
   return fallback;
 }
 
@@ -12985,6 +13033,9 @@ struct Mid360 {
   static constexpr bool kTimeIsAbsolute = false;
   static constexpr int kPointsPerScan = 20000;  ///< 200k points/s at 10 Hz
   static constexpr double kDownsampleVoxel = 0.3;
+  /// Sparse returns (about a third of an OS1-32's per degree squared): the K neighbours of a
+  /// query spread wider, and larger search voxels visit fewer empty cells for them [m].
+  static constexpr double kShortTermVoxel = 0.3;
 };
 
 }  // namespace dlivo::sensors
@@ -13027,8 +13078,14 @@ struct PipelineSettings {
   bool vio = true;           ///< false: no photometric update (the map is still coloured)
   /// false (ablation): the camera branch treats every LiDAR point as static, as FAST-LIVO2
   /// does: movers give depth and map points, and their patches stay in the update; the LIO
-  /// still uses the static points only.
+  /// still leaves them out.
   bool dynamic_patch_mask = true;
+  /// true: the LIO update also registers the points still pending a decision (only static
+  /// ones ever enter the maps). A pending point is no known mover, and the points that wait
+  /// are mostly sparse, far structure (the ground ahead of a Livox, seen at a shallow angle):
+  /// without them a vehicle's height drifts. Movers among them find no plane of the static
+  /// map and fall out of the update at its plane-fit and residual gates.
+  bool lio_uses_pending = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
   /// With a camera in the calibration, longer stretches without an image are reported [s].
   double max_camera_gap = 0.5;
@@ -13048,6 +13105,10 @@ PipelineSettings default_settings() {
   s.lio.map.voxel_size = sensors::map_voxel_or<LidarTraits>(s.lio.map.voxel_size);
   s.detector.short_term.window =
       sensors::short_term_window_or<LidarTraits>(s.detector.short_term.window);
+  s.detector.short_term.voxel_size =
+      sensors::short_term_voxel_or<LidarTraits>(s.detector.short_term.voxel_size);
+  s.detector.st_normal.repeating_pattern =
+      LidarTraits::kPattern != sensors::ScanPattern::kNonRepetitive;
   return s;
 }
 
@@ -13293,14 +13354,13 @@ class Pipeline {
     remember_scan_index();
   }
 
-  /// The LIO update with this scan's static points, the VIO with its image, then the
+  /// The LIO update with this scan's static and pending points, the VIO with its image, then the
   /// detector learns the correction.
   void update_state(const LidarScan& scan) {
     if (estimator_) {
       ScopedStage stage(result_.timing, Stage::kLio);
       use_mask_.resize(labels_.size());
-      for (std::size_t i = 0; i < labels_.size(); ++i)
-        use_mask_[i] = labels_[i] == dynamic::Label::kStatic ? 1 : 0;
+      for (std::size_t i = 0; i < labels_.size(); ++i) use_mask_[i] = point_use(labels_[i]);
       const lio::UpdateResult update = estimator_->update(use_mask_);
       result_.inconsistent = !update.consistent;
       result_.counts.residuals = static_cast<std::size_t>(std::max(0, update.residuals));
@@ -13313,6 +13373,12 @@ class Pipeline {
     result_.pose.stamp_ns = result_.end_ns;
     result_.pose.q = Eigen::Quaterniond(T_upd_.linear());
     result_.pose.p = T_upd_.translation();
+  }
+
+  std::uint8_t point_use(dynamic::Label l) const {
+    if (l == dynamic::Label::kStatic) return lio::kRegisterAndMap;
+    if (l == dynamic::Label::kPending && settings_.lio_uses_pending) return lio::kRegisterOnly;
+    return lio::kUnused;
   }
 
   /// The camera frame of this scan: the VIO update (estimator and vio on), and the depth and

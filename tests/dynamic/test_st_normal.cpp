@@ -1,7 +1,8 @@
 // S-T normals of analytic neighbourhoods: a static plane reads n_t = 0, a plane moving along
 // its normal at v reads |n_t| = (v / s) / sqrt(1 + (v / s)^2), motion along the surface is not
 // seen, a line is ambiguous, a surface seen edge-on is not trusted, and on a fixed sensor's
-// scan sheet the in-sheet normal carries the motion.
+// scan sheet the in-sheet normal carries the motion, and scan lines sliding over a static wall
+// are not read as a mover once the sensor noise is accounted for.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/st_normal.hpp>
 
@@ -20,7 +21,8 @@ using dlivo::search::TimedNeighbor;
 namespace {
 
 /// Neighbours on the plane through q with unit normal n moving at speed v along n:
-/// p(u, w, t) = q + u a + w b + v t n, (u, w) on a grid, t over several sweeps.
+/// p(u, w, t) = q + u a + w b + v t n, (u, w) on a 6 cm grid (a K-neighbourhood's extent),
+/// t over several sweeps.
 std::vector<TimedNeighbor> moving_plane(const Eigen::Vector3f& q, const Eigen::Vector3f& n, float v,
                                         float noise = 0.0f, unsigned seed = 1) {
   const Eigen::Vector3f a = n.unitOrthogonal(), b = n.cross(a);
@@ -32,7 +34,7 @@ std::vector<TimedNeighbor> moving_plane(const Eigen::Vector3f& q, const Eigen::V
       for (int j = -2; j <= 2; ++j) {
         const float t = -0.1f * static_cast<float>(k) + 0.003f * static_cast<float>(i + j);
         Eigen::Vector3f p =
-            q + 0.02f * static_cast<float>(i) * a + 0.02f * static_cast<float>(j) * b + v * t * n;
+            q + 0.06f * static_cast<float>(i) * a + 0.06f * static_cast<float>(j) * b + v * t * n;
         if (noise > 0) p += g(rng) * n;
         out.push_back({p.x(), p.y(), p.z(), t, (p - q).squaredNorm()});
       }
@@ -104,7 +106,7 @@ TEST_CASE("motion along the surface is not seen") {
     for (int i = -3; i <= 3; ++i)
       for (int j = -1; j <= 1; ++j) {
         const float t = -0.1f * static_cast<float>(k);
-        nb.push_back({0.02f * i + 1.5f * t, 0.03f * j, 0.0f, t, 0.0f});
+        nb.push_back({0.06f * i + 1.5f * t, 0.08f * j, 0.0f, t, 0.0f});
       }
   const auto s = normal_of<float>(nb, q, Eigen::Vector3f(0, 0, 1), false);
   CHECK(s.reading == StReading::kStable);
@@ -150,8 +152,11 @@ TEST_CASE("on a fixed sensor the scan sheet's own normal is skipped for the in-s
       nb.push_back({4.0f - v * t + g(rng), 0.02f * i, 0.0f, t, 0.0f});
     }
   const Eigen::Vector3f los(1, 0, 0);
-  // Read plainly, the sheet's normal (z, n_t = 0) hides the motion.
-  const auto plain = normal_of<float>(nb, q, los, false);
+  // Read plainly (no sheet rule, no noise floor), the sheet's normal (z, n_t = 0) hides the
+  // motion.
+  StNormalSettings plain_settings;
+  plain_settings.noise_sigma = 0.0;
+  const auto plain = normal_of<float>(nb, q, los, false, plain_settings);
   CHECK(plain.selected == 0);
   CHECK(plain.reading == StReading::kStable);
   // With the sensor known fixed, the in-sheet normal is read and shows it.
@@ -160,4 +165,32 @@ TEST_CASE("on a fixed sensor the scan sheet's own normal is skipped for the in-s
   CHECK(sheet.reading == StReading::kUnstable);
   CHECK(static_cast<double>(sheet.nt()) ==
         doctest::Approx(v / std::sqrt(1.0 + v * v)).epsilon(0.05));
+}
+
+TEST_CASE("scan lines sliding over a static wall are no mover once sensor noise is accounted") {
+  // A moving sensor (or a non-repetitive pattern) lays each sweep's few lines on a wall
+  // y = 0 a little further along x: x = x_k - c t, z free, y range noise. The best 4D fit then
+  // trades the wall's noisy normal for the sliding lines' exact one, an apparent mover.
+  const Eigen::Vector3f q(0, 0, 0);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.015f);   // range noise across the wall [m]
+  std::normal_distribution<float> jitter(0.0f, 0.004f);  // line placement [m]
+  std::vector<TimedNeighbor> nb;
+  for (int k = 0; k < 4; ++k)
+    for (int i = -2; i <= 2; ++i) {
+      const float t = -0.1f * static_cast<float>(k);
+      nb.push_back({-0.6f * t + jitter(rng), noise(rng), 0.05f * static_cast<float>(i), t, 0.0f});
+    }
+  const Eigen::Vector3f los = Eigen::Vector3f(0.4f, 1.0f, 0.1f).normalized();
+  StNormalSettings exact;
+  exact.noise_sigma = 0.0;
+  const auto plain = normal_of<float>(nb, q, los, false, exact);
+  CHECK(plain.reading == StReading::kUnstable);  // the artefact
+  // With the noise floor the wall's normal joins the null span: the reading is not trusted.
+  CHECK(normal_of<float>(nb, q, los, false).reading == StReading::kAmbiguous);
+  // A fixed sensor with a repeating pattern samples the same lines every sweep: no floor.
+  CHECK(normal_of<float>(nb, q, los, true).reading == plain.reading);
+  StNormalSettings livox;
+  livox.repeating_pattern = false;  // its fixed pattern still slides: the floor applies
+  CHECK(normal_of<float>(nb, q, los, true, livox).reading == StReading::kAmbiguous);
 }

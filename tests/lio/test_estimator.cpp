@@ -45,10 +45,13 @@ struct RunStats {
   double ate = 0;
   int scans = 0, updated = 0;
   dlivo::lio::EstimatorHealth health;
+  std::size_t first_map_points = 0, map_points = 0;  ///< after the first scan, at the end
 };
 
-/// Runs the estimator over the box-room walk: `seconds` long, starting at rest.
-RunStats run_box_walk(double seconds, int dropout_first = -1, int dropout_last = -1) {
+/// Runs the estimator over the box-room walk: `seconds` long, starting at rest; every point
+/// after the first scan enters the update as `use` (a lio::PointUse).
+RunStats run_box_walk(double seconds, int dropout_first = -1, int dropout_last = -1,
+                      std::uint8_t use = dlivo::lio::kRegisterAndMap) {
   dlivo::test::BoxScene scene;
   dlivo::test::WalkTrajectory traj;
   traj.rest = 0.4;
@@ -78,14 +81,17 @@ RunStats run_box_walk(double seconds, int dropout_first = -1, int dropout_last =
     if (k >= dropout_first && k <= dropout_last) continue;  // LiDAR lost
     if (!est.predict(s.scan, pred)) continue;
     ++st.scans;
-    const auto r = est.update();
+    const std::vector<std::uint8_t> mask(est.map().empty() ? 0 : s.scan.points.size(), use);
+    const auto r = est.update(mask);
     st.updated += r.updated;
     if (!r.map_initialised) est.insert_update_points();
+    if (r.map_initialised) st.first_map_points = est.map().num_points();
     e.push_back(est.pose().translation());
     g.push_back(traj.position(t0 + lidar.period));
   }
   st.ate = ate_rmse(e, g);
   st.health = est.health();
+  st.map_points = est.map().num_points();
   return st;
 }
 
@@ -102,6 +108,22 @@ TEST_CASE("the estimator tracks a generated walk through a room within a few cen
   CHECK(st.ate < 0.02);
   CHECK(st.health.static_start);
   CHECK(st.health.imu_gaps == 0);
+}
+
+TEST_CASE("points marked register-only correct the pose but never enter the map") {
+  const RunStats mapped = run_box_walk(3.0);
+  const RunStats only = run_box_walk(3.0, -1, -1, dlivo::lio::kRegisterOnly);
+  const RunStats none = run_box_walk(3.0, -1, -1, dlivo::lio::kUnused);
+  MESSAGE("box walk 3 s: ATE " << mapped.ate * 100 << " cm mapped, " << only.ate * 100
+                               << " cm register-only; map points " << mapped.map_points << " vs "
+                               << only.map_points);
+  CHECK(mapped.map_points > mapped.first_map_points);
+  CHECK(only.first_map_points > 0);
+  CHECK(only.map_points == only.first_map_points);  // the first scan's map, nothing added
+  CHECK(only.updated >= only.scans - 1);
+  CHECK(only.ate < 0.02);
+  CHECK(none.updated == 0);  // unused points give no residual
+  CHECK(none.map_points == none.first_map_points);
 }
 
 TEST_CASE("a LiDAR dropout is bridged on IMU only and tracking resumes") {

@@ -125,3 +125,15 @@ TEST_CASE("with odometry, a short handheld walk follows the true trajectory") {
   MESSAGE("position RMSE " << rmse << " m over " << est.size() << " scans");
   CHECK(rmse < 0.10);
 }
+
+TEST_CASE("sensor traits set the detector's defaults") {
+  const auto os1 = dlivo::pipeline::default_settings<dlivo::sensors::Os1_32>();
+  const auto mid = dlivo::pipeline::default_settings<dlivo::sensors::Mid360>();
+  const auto avia = dlivo::pipeline::default_settings<dlivo::sensors::Avia>();
+  CHECK(os1.detector.st_normal.repeating_pattern);
+  CHECK_FALSE(mid.detector.st_normal.repeating_pattern);
+  CHECK_FALSE(avia.detector.st_normal.repeating_pattern);
+  CHECK(os1.detector.short_term.voxel_size == doctest::Approx(0.16));
+  CHECK(mid.detector.short_term.voxel_size == doctest::Approx(0.3));
+  CHECK(os1.lio_uses_pending);
+}

@@ -31,8 +31,16 @@ struct StNormalSettings {
   /// Eigenvalues up to this multiple of the read one span an ambiguous normal [ratio]: if
   /// some direction in that span has |n_t| above the threshold, the reading is not trusted.
   double degeneracy_ratio = 2.0;
-  /// Eigenvalues below this are treated as zero when comparing them [m^2] (0.1 mm squared).
-  double eigenvalue_floor = 1e-8;
+  /// Spread the sensor's range noise alone gives a surface [m]: eigenvalues below its square
+  /// cannot be told apart, so the near-null span reaches degeneracy_ratio x max(lambda, noise^2).
+  /// It matters where each sweep samples a surface elsewhere (a moving sensor, a
+  /// non-repetitive pattern): a few scan lines over a wall, each sweep's a little further
+  /// along, fit a moving hyperplane a hair better than the wall. Where the sampling repeats (a
+  /// fixed sensor with a repeating pattern) the scan-sheet rule covers it instead, and the
+  /// floor stays at zero so thin movers keep a definite normal.
+  double noise_sigma = 0.02;
+  /// The LiDAR's pattern repeats from sweep to sweep (spinning sensors; false for Livox).
+  bool repeating_pattern = true;
   /// Scan-sheet rule (fixed sensor only): if the smallest eigenvalue is below this share of
   /// the next and its normal is within asin(sheet_cos) of perpendicular to the line of sight,
   /// the neighbours lie on one scan ring's cone, not on the surface; read the next normal.
@@ -89,7 +97,8 @@ Eigen::Matrix<Scalar, 4, 4> st_covariance(const search::TimedNeighbor* nb, int n
 }
 
 /// Decompose a 4D covariance and read its normal. `line_of_sight` points from the sensor to
-/// the query (any length); `sensor_static` enables the scan-sheet rule.
+/// the query (any length); `sensor_static` enables the scan-sheet rule and, with a repeating
+/// pattern, takes the noise floor away.
 template <typename Scalar>
 StNormal<Scalar> read_st_normal(const Eigen::Matrix<Scalar, 4, 4>& cov,
                                 const Eigen::Matrix<Scalar, 3, 1>& line_of_sight,
@@ -99,7 +108,9 @@ StNormal<Scalar> read_st_normal(const Eigen::Matrix<Scalar, 4, 4>& cov,
   const auto& val = out.eig.values;
   const auto& vec = out.eig.vectors;
   const Scalar los_norm = line_of_sight.norm();
-  const Scalar floor = Scalar(s.eigenvalue_floor);
+  const bool resampled = !(sensor_static && s.repeating_pattern);
+  const Scalar floor =
+      resampled ? std::max(Scalar(s.noise_sigma * s.noise_sigma), Scalar(1e-12)) : Scalar(1e-12);
   const Scalar tau = Scalar(s.unstable_threshold);
   // |cos| between the spatial part of eigenvector j and the line of sight.
   auto los_cos = [&](int j) {

@@ -7,7 +7,8 @@
 //   predict(scan, pred)      propagate to the scan end, undistort: body-frame points at scan
 //                            end with their input indices, and the predicted T_WB;
 //   update(use_mask)         iterated update with the selected points (the dynamic detector
-//                            decides which; an empty mask selects all of them);
+//                            decides which; an empty mask selects all of them); points
+//                            marked kRegisterOnly correct the pose but never enter the map;
 //   insert(world_points)     grow the long-term map with the static points (or
 //                            insert_update_points() for the downsampled points of update()).
 // The first scan after initialisation builds the map from itself (update() does it).
@@ -89,6 +90,13 @@ struct Prediction {
   double time = 0.0;                                       ///< scan end on the estimator clock [s]
 };
 
+/// Entries of update()'s use mask.
+enum PointUse : std::uint8_t {
+  kUnused = 0,          ///< not in the update (a mover)
+  kRegisterAndMap = 1,  ///< in the update, and in the map after it (static)
+  kRegisterOnly = 2,    ///< in the update only (undecided: it may still turn out a mover)
+};
+
 /// What update() did.
 struct UpdateResult {
   bool updated = false;          ///< the state was corrected
@@ -136,14 +144,16 @@ class EstimatorT {
   bool predict(const LidarScan& scan, Prediction& out);
 
   /// Iterated point-to-plane update with the points of the last predict() whose input index
-  /// i has use_mask[i] != 0 (use_mask empty: all). On the first scan builds the map instead.
+  /// i has use_mask[i] != kUnused (use_mask empty: all, as kRegisterAndMap). On the first scan
+  /// builds the map from the kRegisterAndMap points instead.
   UpdateResult update(const std::vector<std::uint8_t>& use_mask = {});
 
   /// Adds world points (static only) to the long-term map, seen from the current position.
   /// Both insertions skip the scan when the last update() judged it the second or later of a
   /// run of scans inconsistent with the map.
   void insert(const std::vector<Eigen::Vector3f>& world_points);
-  /// Adds the downsampled points used by the last update(), placed with the updated pose.
+  /// Adds the downsampled kRegisterAndMap points of the last update(), placed with the updated
+  /// pose.
   void insert_update_points();
 
   /// Checks the state now (finite, speed, covariance; DivergenceSettings) and restarts the
@@ -217,6 +227,8 @@ class EstimatorT {
   std::vector<std::uint32_t> valid_, selected_, down_;
   std::vector<lidar::UndistortedPoint> points_;
   std::vector<Eigen::Vector3f> update_points_, world_;
+  std::vector<std::uint8_t> selected_use_;  ///< PointUse of each selected_ point
+  std::vector<std::uint8_t> update_maps_;   ///< 1: this update point may enter the map
   imu::MotionHistory history_;
   // Divergence handling: the last state a consistent scan confirmed, and the run of
   // inconsistent scans since.

@@ -1,6 +1,7 @@
 // Pipeline<LidarTraits, CameraTraits>: the composed system. Per scan: motion compensation,
-// dynamic detection, the LIO update with static points, the VIO update with the scan's image
-// (dynamic patches excluded), the long-term map, the output map coloured from the image.
+// dynamic detection, the LIO update with static and pending points, the VIO update with the
+// scan's image (dynamic patches excluded), the long-term map, the output map coloured from the
+// image.
 //
 // Pose sources: the estimator (IMU + LiDAR odometry), or known poses (map cleaning with a
 // given trajectory; then IMU and camera may be absent). Feed IMU samples and images before the
@@ -272,14 +273,13 @@ class Pipeline {
     remember_scan_index();
   }
 
-  /// The LIO update with this scan's static points, the VIO with its image, then the
+  /// The LIO update with this scan's static and pending points, the VIO with its image, then the
   /// detector learns the correction.
   void update_state(const LidarScan& scan) {
     if (estimator_) {
       ScopedStage stage(result_.timing, Stage::kLio);
       use_mask_.resize(labels_.size());
-      for (std::size_t i = 0; i < labels_.size(); ++i)
-        use_mask_[i] = labels_[i] == dynamic::Label::kStatic ? 1 : 0;
+      for (std::size_t i = 0; i < labels_.size(); ++i) use_mask_[i] = point_use(labels_[i]);
       const lio::UpdateResult update = estimator_->update(use_mask_);
       result_.inconsistent = !update.consistent;
       result_.counts.residuals = static_cast<std::size_t>(std::max(0, update.residuals));
@@ -292,6 +292,12 @@ class Pipeline {
     result_.pose.stamp_ns = result_.end_ns;
     result_.pose.q = Eigen::Quaterniond(T_upd_.linear());
     result_.pose.p = T_upd_.translation();
+  }
+
+  std::uint8_t point_use(dynamic::Label l) const {
+    if (l == dynamic::Label::kStatic) return lio::kRegisterAndMap;
+    if (l == dynamic::Label::kPending && settings_.lio_uses_pending) return lio::kRegisterOnly;
+    return lio::kUnused;
   }
 
   /// The camera frame of this scan: the VIO update (estimator and vio on), and the depth and

@@ -20,8 +20,14 @@ struct PipelineSettings {
   bool vio = true;           ///< false: no photometric update (the map is still coloured)
   /// false (ablation): the camera branch treats every LiDAR point as static, as FAST-LIVO2
   /// does: movers give depth and map points, and their patches stay in the update; the LIO
-  /// still uses the static points only.
+  /// still leaves them out.
   bool dynamic_patch_mask = true;
+  /// true: the LIO update also registers the points still pending a decision (only static
+  /// ones ever enter the maps). A pending point is no known mover, and the points that wait
+  /// are mostly sparse, far structure (the ground ahead of a Livox, seen at a shallow angle):
+  /// without them a vehicle's height drifts. Movers among them find no plane of the static
+  /// map and fall out of the update at its plane-fit and residual gates.
+  bool lio_uses_pending = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
   /// With a camera in the calibration, longer stretches without an image are reported [s].
   double max_camera_gap = 0.5;
@@ -41,6 +47,10 @@ PipelineSettings default_settings() {
   s.lio.map.voxel_size = sensors::map_voxel_or<LidarTraits>(s.lio.map.voxel_size);
   s.detector.short_term.window =
       sensors::short_term_window_or<LidarTraits>(s.detector.short_term.window);
+  s.detector.short_term.voxel_size =
+      sensors::short_term_voxel_or<LidarTraits>(s.detector.short_term.voxel_size);
+  s.detector.st_normal.repeating_pattern =
+      LidarTraits::kPattern != sensors::ScanPattern::kNonRepetitive;
   return s;
 }
 

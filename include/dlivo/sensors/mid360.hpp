@@ -22,6 +22,9 @@ struct Mid360 {
   static constexpr bool kTimeIsAbsolute = false;
   static constexpr int kPointsPerScan = 20000;  ///< 200k points/s at 10 Hz
   static constexpr double kDownsampleVoxel = 0.3;
+  /// Sparse returns (about a third of an OS1-32's per degree squared): the K neighbours of a
+  /// query spread wider, and larger search voxels visit fewer empty cells for them [m].
+  static constexpr double kShortTermVoxel = 0.3;
 };
 
 }  // namespace dlivo::sensors

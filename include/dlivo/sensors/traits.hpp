@@ -4,8 +4,8 @@
 // complete one). Required: kName, kPattern, kScanRateHz, kImuRateHz, kImuAccelScale,
 // kHorizontalFovDeg, kVerticalFovMinDeg, kVerticalFovMaxDeg, kBlindRange, kMaxRange,
 // kTimeField, kTimeUnit, kTimeIsAbsolute, kPointsPerScan. Optional default-setting overrides
-// (used when present, see settings_from_traits in pipeline/): kDownsampleVoxel, kMapVoxel,
-// kShortTermWindow.
+// (used when present, see default_settings in pipeline/settings.hpp): kDownsampleVoxel, kMapVoxel,
+// kShortTermWindow, kShortTermVoxel.
 #pragma once
 
 #include <type_traits>
@@ -90,6 +90,11 @@ constexpr double map_voxel_or(double fallback) {
 template <typename T>
 constexpr double short_term_window_or(double fallback) {
   if constexpr (detail::has_short_term_window_v<T>) return T::kShortTermWindow;
+  return fallback;
+}
+template <typename T>
+constexpr double short_term_voxel_or(double fallback) {
+  if constexpr (detail::has_short_term_voxel_v<T>) return T::kShortTermVoxel;
   return fallback;
 }
 

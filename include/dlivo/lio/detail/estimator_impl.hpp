@@ -283,22 +283,31 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
   // Every per-scan buffer is reserved to the scan size: no allocation once the largest scan
   // has been seen.
   selected_.clear();
+  selected_use_.clear();
   selected_.reserve(points_.size());
+  selected_use_.reserve(points_.size());
   update_points_.reserve(points_.size());
+  update_maps_.reserve(points_.size());
   world_.reserve(points_.size());
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const std::uint32_t idx = points_[i].index;
-    if (use_mask.empty() || (idx < use_mask.size() && use_mask[idx] != 0))
-      selected_.push_back(static_cast<std::uint32_t>(i));
+    const std::uint8_t use = use_mask.empty()        ? std::uint8_t{kRegisterAndMap}
+                             : idx < use_mask.size() ? use_mask[idx]
+                                                     : std::uint8_t{kUnused};
+    if (use == kUnused) continue;
+    selected_.push_back(static_cast<std::uint32_t>(i));
+    selected_use_.push_back(use);
   }
   res.selected_points = static_cast<int>(selected_.size());
   downsampler_.select(
       selected_.size(),
       [&](std::size_t j) -> const Eigen::Vector3f& { return points_[selected_[j]].p; }, down_);
   update_points_.clear();
+  update_maps_.clear();
   float farthest = 0.0f;
   for (const std::uint32_t j : down_) {
     update_points_.push_back(points_[selected_[j]].p);
+    update_maps_.push_back(selected_use_[j] == kRegisterAndMap ? 1 : 0);
     farthest = std::max(farthest, update_points_.back().norm());
   }
   res.update_points = static_cast<int>(update_points_.size());
@@ -306,8 +315,9 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
   if (map_.empty()) {  // the first scan is the map
     const Eigen::Isometry3d T = pose();
     world_.clear();
-    for (const std::uint32_t i : selected_)
-      world_.push_back((T * points_[i].p.cast<double>()).cast<float>());
+    for (std::size_t j = 0; j < selected_.size(); ++j)
+      if (selected_use_[j] == kRegisterAndMap)
+        world_.push_back((T * points_[selected_[j]].p.cast<double>()).cast<float>());
     map_.insert(world_, T.translation());
     res.map_initialised = !map_.empty();
     return res;
@@ -402,7 +412,9 @@ void EstimatorT<State_>::insert_update_points() {
   if (scan_inconsistent_) return;
   const Eigen::Isometry3d T = pose();
   world_.clear();
-  for (const auto& p : update_points_) world_.push_back((T * p.cast<double>()).cast<float>());
+  for (std::size_t i = 0; i < update_points_.size(); ++i)
+    if (update_maps_[i] != 0)
+      world_.push_back((T * update_points_[i].cast<double>()).cast<float>());
   map_.insert(world_, T.translation());
 }
 

@@ -89,6 +89,13 @@ template <typename T>
 inline constexpr bool has_short_term_window_v = has_short_term_window<T>::value;
 
 template <typename T, typename = void>
+struct has_short_term_voxel : std::false_type {};
+template <typename T>
+struct has_short_term_voxel<T, std::void_t<decltype(T::kShortTermVoxel + 0.0)>> : std::true_type {};
+template <typename T>
+inline constexpr bool has_short_term_voxel_v = has_short_term_voxel<T>::value;
+
+template <typename T, typename = void>
 struct has_has_camera : std::false_type {};
 template <typename T>
 struct has_has_camera<T, std::void_t<decltype(T::kHasCamera)>> : std::true_type {};
