@@ -74,13 +74,13 @@ void feed_imu(PipelineT& pipeline, const std::vector<dlivo::ImuSample>& imu, std
 dlivo::TimeNs image_stamp_of(const dlivo::io::SequenceReader& reader, std::size_t i) {
   return reader.camera_index()[i].stamp_ns;
 }
+bool is_bag(const std::filesystem::path& input) {
+  return input.extension() == ".bag" && std::filesystem::is_regular_file(input);
+}
+
 #if DLIVO_HAVE_ROSBAG
 dlivo::TimeNs image_stamp_of(const dlivo::io::BagReader& reader, std::size_t i) {
   return reader.image_stamp(i);
-}
-
-bool is_bag(const std::filesystem::path& input) {
-  return input.extension() == ".bag" && std::filesystem::is_regular_file(input);
 }
 
 int list_topics(const std::filesystem::path& bag) {
@@ -215,6 +215,12 @@ int run(const Options& o) {
     dlivo::io::BagReader bag(input, bag_options);
     return run_with(bag, o, input, wall_start);
   }
+#else
+  DLIVO_ENSURE(!is_bag(input),
+               input.string() +
+                   ": this dlivo_run was built without ROS1 bag support (configure with the "
+                   "Debian ROS1 packages, see docs/rosbag.md), or convert the bag to a "
+                   "sequence folder");
 #endif
   DLIVO_ENSURE(!o.list_topics, input.string() + ": --list-topics needs a ROS1 bag (.bag)");
   dlivo::io::SequenceReaderOptions reader_options;

@@ -1,5 +1,6 @@
 // The mover memory: a confirmed place stays dynamic for `duration` after the last
-// confirmation, never where structure was there before the mover.
+// confirmation (a shorter, given one for a moving sensor's stable readings), never where
+// structure was there before the mover.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/mover_memory.hpp>
 
@@ -21,6 +22,10 @@ TEST_CASE("the memory holds a place for its duration after the last confirmation
   CHECK(m.holds(Eigen::Vector3f(1.15f, 2.15f, 0.45f), 1.0f));        // same voxel
   CHECK_FALSE(m.holds(Eigen::Vector3f(1.25f, 2.05f, 0.55f), 1.0f));  // next voxel
   CHECK(m.arrival(p) == doctest::Approx(0.0f));
+  // The short trail a moving sensor's stable readings get; never longer than the memory.
+  CHECK(m.holds_for(p, 0.9f + 0.99f, s.moving_sensor_duration));
+  CHECK_FALSE(m.holds_for(p, 0.9f + 1.01f, s.moving_sensor_duration));
+  CHECK_FALSE(m.holds_for(p, 0.9f + 3.01f, 10.0));
   s.enabled = false;
   m.configure(s);
   CHECK_FALSE(m.holds(p, 1.0f));

@@ -117,7 +117,7 @@ TEST_CASE("the coloured map takes almost no colour from movers") {
                                << " from a mover (" << 100 * share << " %), ATE " << r.ate * 100
                                << " cm");
   REQUIRE(r.colored > 10000);
-  // The target is 1 %; measured 6.0 %, not yet diagnosed (candidates: mover points
+  // The target is 1 %; measured 6.6 %, not yet diagnosed (candidates: mover points
   // the detector labels static, which then take the mover's colour, and wall points seen
   // through gaps of the beam pattern on a mover): warn until it is met, fail on regression.
   WARN(share < 0.01);

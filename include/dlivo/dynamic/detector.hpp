@@ -449,7 +449,11 @@ class DynamicDetector {
     for (std::size_t i = 0; i < n; ++i) {
       if (!valid_[i] || labels[i] == Label::kDynamic) continue;
       const Eigen::Vector3f& p = scan.points[i];
-      if (!memory_.holds(p, t_now)) continue;
+      const bool short_trail = !sensor_static_ && labels[i] == Label::kStatic;
+      if (!memory_.holds_for(
+              p, t_now,
+              short_trail ? settings_.memory.moving_sensor_duration : settings_.memory.duration))
+        continue;
       // Structure static since before the mover arrived stays static; a mover that stopped
       // reads "static" only since after its arrival, and stays dynamic.
       if (static_voxels_.persistent(p, static_frames) &&

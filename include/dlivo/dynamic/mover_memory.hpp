@@ -19,6 +19,11 @@ struct MoverMemorySettings {
   bool enabled = true;      ///< false: no memory; a mover that stops reads static at once
   double duration = 3.0;    ///< a confirmed mover stays dynamic this long after it stops [s]
   double voxel_size = 0.2;  ///< voxel of the memory [m]
+  /// With a moving sensor a stable reading is overridden only this long after the last
+  /// confirmation (pending points still get `duration`) [s]: the memory cannot tell a stopped
+  /// mover from structure the mover uncovered that the sensor had never seen before (the floor
+  /// under a passer-by's feet, a wall behind them), so the trail it keeps is short.
+  double moving_sensor_duration = 1.0;
 };
 
 class MoverMemory {
@@ -52,8 +57,12 @@ class MoverMemory {
   /// Whether p lies where a mover was confirmed within the memory's duration before t_now,
   /// in a voxel that held no structure before it came.
   bool holds(const Eigen::Vector3f& p, float t_now) const {
+    return holds_for(p, t_now, settings_.duration);
+  }
+  /// holds() with another duration [s] (at most the memory's own).
+  bool holds_for(const Eigen::Vector3f& p, float t_now, double duration) const {
     return settings_.enabled && !voxels_.empty() &&
-           voxels_.recent(p, t_now - static_cast<float>(settings_.duration)) &&
+           voxels_.recent(p, t_now - static_cast<float>(std::min(duration, settings_.duration))) &&
            !shared_with_structure(p);
   }
   /// Whether a mover was confirmed at p at or after `since`, whether or not the memory is
