@@ -1851,8 +1851,11 @@ class MoverMemory {
 // points of one voxel together and orders voxels so that neighbours in space are neighbours
 // in memory, in linear time.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
 
@@ -1905,6 +1908,31 @@ class RadixSorter {
  private:
   std::vector<Item> items_, tmp_;
 };
+
+/// Sort the indices 0..n by the Morton code of key_of(i) relative to the lowest key: after it,
+/// sorter.items()[j].payload is the j-th index in z-order, equal keys adjacent and in input
+/// order (the sort is stable). `what` names the caller in the error for keys spanning more
+/// than 2^21 voxels along an axis.
+template <typename KeyOf>
+void morton_sort(std::size_t n, KeyOf&& key_of, RadixSorter& sorter, const char* what) {
+  auto& items = sorter.items();
+  items.resize(n);
+  if (n == 0) return;
+  constexpr std::int32_t kMax = std::numeric_limits<std::int32_t>::max();
+  VoxelKey lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
+  for (std::size_t i = 0; i < n; ++i) {
+    const VoxelKey k = key_of(i);
+    lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
+    hi = {std::max(hi.x, k.x), std::max(hi.y, k.y), std::max(hi.z, k.z)};
+  }
+  constexpr std::int64_t kSpan = std::int64_t{1} << 21;
+  DLIVO_ENSURE(std::int64_t{hi.x} - lo.x < kSpan && std::int64_t{hi.y} - lo.y < kSpan &&
+                   std::int64_t{hi.z} - lo.z < kSpan,
+               std::string(what) + ": the keys span more than 2^21 voxels along an axis");
+  for (std::size_t i = 0; i < n; ++i)
+    items[i] = {morton_code(key_of(i), lo), static_cast<std::uint32_t>(i)};
+  sorter.sort();
+}
 
 }  // namespace dlivo::search::detail
 // ---- end dlivo/search/detail/morton.hpp ----
@@ -1966,25 +1994,12 @@ class TimedVoxelGrid {
     b.points = n;
     if (n == 0) return;
     // Group by voxel: Morton codes relative to the batch's lowest key, radix sorted.
-    auto& items = sorter_.items();
-    items.resize(n);
     keys_.resize(n);
-    constexpr std::int32_t kMax = std::numeric_limits<std::int32_t>::max();
-    VoxelKey lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
-    for (std::size_t i = 0; i < n; ++i) {
-      const VoxelKey k = voxel_of(points[i].x, points[i].y, points[i].z, inv_voxel_size_);
-      keys_[i] = k;
-      lo.x = std::min(lo.x, k.x), hi.x = std::max(hi.x, k.x);
-      lo.y = std::min(lo.y, k.y), hi.y = std::max(hi.y, k.y);
-      lo.z = std::min(lo.z, k.z), hi.z = std::max(hi.z, k.z);
-    }
-    DLIVO_ENSURE(static_cast<std::int64_t>(hi.x) - lo.x < (1 << 21) &&
-                     static_cast<std::int64_t>(hi.y) - lo.y < (1 << 21) &&
-                     static_cast<std::int64_t>(hi.z) - lo.z < (1 << 21),
-                 "TimedVoxelGrid: a batch spans more than 2^21 voxels along an axis");
     for (std::size_t i = 0; i < n; ++i)
-      items[i] = {detail::morton_code(keys_[i], lo), static_cast<std::uint32_t>(i)};
-    sorter_.sort();
+      keys_[i] = voxel_of(points[i].x, points[i].y, points[i].z, inv_voxel_size_);
+    detail::morton_sort(
+        n, [&](std::size_t i) { return keys_[i]; }, sorter_, "TimedVoxelGrid batch");
+    const auto& items = sorter_.items();
     for (std::size_t s = 0; s < n;) {
       const VoxelKey key = keys_[items[s].payload];
       std::size_t e = s + 1;
@@ -2258,15 +2273,19 @@ class ShortTermMap {
     const float inv = grid_.inv_voxel_size();
     const VoxelKey own = search::voxel_of(p.x(), p.y(), p.z(), inv);
     const float r2 = radius * radius;
+    auto near_p = [&](const search::TimedPoint& q) {
+      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+      return dx * dx + dy * dy + dz * dz <= r2;
+    };
     // p's own voxel first: on occupied structure the answer is almost always found there.
-    if (occupied_in(own, p, r2, t)) return true;
+    if (occupied_in(own, t, near_p)) return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
     for (std::int32_t z = lo.z; z <= hi.z; ++z)
       for (std::int32_t y = lo.y; y <= hi.y; ++y)
         for (std::int32_t x = lo.x; x <= hi.x; ++x) {
           const VoxelKey k{x, y, z};
-          if (k != own && occupied_in(k, p, r2, t)) return true;
+          if (k != own && occupied_in(k, t, near_p)) return true;
         }
     return false;
   }
@@ -2276,21 +2295,14 @@ class ShortTermMap {
     const float inv = grid_.inv_voxel_size();
     const VoxelKey a = search::voxel_of(lo.x(), lo.y(), lo.z(), inv);
     const VoxelKey b = search::voxel_of(hi.x(), hi.y(), hi.z(), inv);
+    auto in_box = [&](const search::TimedPoint& q) {
+      return q.x >= lo.x() && q.x < hi.x() && q.y >= lo.y() && q.y < hi.y() && q.z >= lo.z() &&
+             q.z < hi.z();
+    };
     for (std::int32_t z = a.z; z <= b.z; ++z)
       for (std::int32_t y = a.y; y <= b.y; ++y)
-        for (std::int32_t x = a.x; x <= b.x; ++x) {
-          const auto* v = grid_.find({x, y, z});
-          if (v == nullptr) continue;
-          const search::TimedPoint* pts = grid_.block(*v);
-          const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
-          for (std::uint32_t i = 0; i < v->size; ++i) {
-            const search::TimedPoint& q = pts[(v->head + i) & mask];
-            if (q.t > t) break;  // time order
-            if (q.x >= lo.x() && q.x < hi.x() && q.y >= lo.y() && q.y < hi.y() && q.z >= lo.z() &&
-                q.z < hi.z())
-              return true;
-          }
-        }
+        for (std::int32_t x = a.x; x <= b.x; ++x)
+          if (occupied_in({x, y, z}, t, in_box)) return true;
     return false;
   }
 
@@ -2336,8 +2348,9 @@ class ShortTermMap {
 
   void push_newest() { grid_.insert_batch(newest_.data(), newest_.size()); }
 
-  /// Whether voxel k holds a point taken at or before t within sqrt(r2) of p.
-  bool occupied_in(const VoxelKey& k, const Eigen::Vector3f& p, float r2, float t) const {
+  /// Whether voxel k holds a point taken at or before t for which inside(point) holds.
+  template <typename Inside>
+  bool occupied_in(const VoxelKey& k, float t, Inside&& inside) const {
     const auto* v = grid_.find(k);
     if (v == nullptr) return false;
     const search::TimedPoint* b = grid_.block(*v);
@@ -2346,8 +2359,7 @@ class ShortTermMap {
     for (std::uint32_t i = 0; i < v->size; ++i) {
       const search::TimedPoint& q = b[(v->head + i) & mask];
       if (q.t > t) break;
-      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
-      if (dx * dx + dy * dy + dz * dz <= r2) return true;
+      if (inside(q)) return true;
     }
     return false;
   }
@@ -3623,18 +3635,9 @@ class DynamicDetector {
   /// still in cache (the search is bound by memory latency, not arithmetic).
   void spatial_order(const search::PointGrid& grid) {
     const std::size_t cells = grid.num_cells();
+    search::detail::morton_sort(
+        cells, [&](std::size_t c) { return grid.cell_key(c); }, sorter_, "DynamicDetector scan");
     order_.resize(cells);
-    if (cells == 0) return;
-    VoxelKey lo = grid.cell_key(0);
-    for (std::size_t c = 1; c < cells; ++c) {
-      const VoxelKey& k = grid.cell_key(c);
-      lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
-    }
-    auto& items = sorter_.items();
-    items.resize(cells);
-    for (std::size_t c = 0; c < cells; ++c)
-      items[c] = {search::detail::morton_code(grid.cell_key(c), lo), static_cast<std::uint32_t>(c)};
-    sorter_.sort();
     for (std::size_t c = 0; c < cells; ++c) order_[c] = sorter_.items()[c].payload;
   }
 

@@ -304,18 +304,9 @@ class DynamicDetector {
   /// still in cache (the search is bound by memory latency, not arithmetic).
   void spatial_order(const search::PointGrid& grid) {
     const std::size_t cells = grid.num_cells();
+    search::detail::morton_sort(
+        cells, [&](std::size_t c) { return grid.cell_key(c); }, sorter_, "DynamicDetector scan");
     order_.resize(cells);
-    if (cells == 0) return;
-    VoxelKey lo = grid.cell_key(0);
-    for (std::size_t c = 1; c < cells; ++c) {
-      const VoxelKey& k = grid.cell_key(c);
-      lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
-    }
-    auto& items = sorter_.items();
-    items.resize(cells);
-    for (std::size_t c = 0; c < cells; ++c)
-      items[c] = {search::detail::morton_code(grid.cell_key(c), lo), static_cast<std::uint32_t>(c)};
-    sorter_.sort();
     for (std::size_t c = 0; c < cells; ++c) order_[c] = sorter_.items()[c].payload;
   }
 

@@ -101,15 +101,19 @@ class ShortTermMap {
     const float inv = grid_.inv_voxel_size();
     const VoxelKey own = search::voxel_of(p.x(), p.y(), p.z(), inv);
     const float r2 = radius * radius;
+    auto near_p = [&](const search::TimedPoint& q) {
+      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+      return dx * dx + dy * dy + dz * dz <= r2;
+    };
     // p's own voxel first: on occupied structure the answer is almost always found there.
-    if (occupied_in(own, p, r2, t)) return true;
+    if (occupied_in(own, t, near_p)) return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
     for (std::int32_t z = lo.z; z <= hi.z; ++z)
       for (std::int32_t y = lo.y; y <= hi.y; ++y)
         for (std::int32_t x = lo.x; x <= hi.x; ++x) {
           const VoxelKey k{x, y, z};
-          if (k != own && occupied_in(k, p, r2, t)) return true;
+          if (k != own && occupied_in(k, t, near_p)) return true;
         }
     return false;
   }
@@ -119,21 +123,14 @@ class ShortTermMap {
     const float inv = grid_.inv_voxel_size();
     const VoxelKey a = search::voxel_of(lo.x(), lo.y(), lo.z(), inv);
     const VoxelKey b = search::voxel_of(hi.x(), hi.y(), hi.z(), inv);
+    auto in_box = [&](const search::TimedPoint& q) {
+      return q.x >= lo.x() && q.x < hi.x() && q.y >= lo.y() && q.y < hi.y() && q.z >= lo.z() &&
+             q.z < hi.z();
+    };
     for (std::int32_t z = a.z; z <= b.z; ++z)
       for (std::int32_t y = a.y; y <= b.y; ++y)
-        for (std::int32_t x = a.x; x <= b.x; ++x) {
-          const auto* v = grid_.find({x, y, z});
-          if (v == nullptr) continue;
-          const search::TimedPoint* pts = grid_.block(*v);
-          const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
-          for (std::uint32_t i = 0; i < v->size; ++i) {
-            const search::TimedPoint& q = pts[(v->head + i) & mask];
-            if (q.t > t) break;  // time order
-            if (q.x >= lo.x() && q.x < hi.x() && q.y >= lo.y() && q.y < hi.y() && q.z >= lo.z() &&
-                q.z < hi.z())
-              return true;
-          }
-        }
+        for (std::int32_t x = a.x; x <= b.x; ++x)
+          if (occupied_in({x, y, z}, t, in_box)) return true;
     return false;
   }
 
@@ -179,8 +176,9 @@ class ShortTermMap {
 
   void push_newest() { grid_.insert_batch(newest_.data(), newest_.size()); }
 
-  /// Whether voxel k holds a point taken at or before t within sqrt(r2) of p.
-  bool occupied_in(const VoxelKey& k, const Eigen::Vector3f& p, float r2, float t) const {
+  /// Whether voxel k holds a point taken at or before t for which inside(point) holds.
+  template <typename Inside>
+  bool occupied_in(const VoxelKey& k, float t, Inside&& inside) const {
     const auto* v = grid_.find(k);
     if (v == nullptr) return false;
     const search::TimedPoint* b = grid_.block(*v);
@@ -189,8 +187,7 @@ class ShortTermMap {
     for (std::uint32_t i = 0; i < v->size; ++i) {
       const search::TimedPoint& q = b[(v->head + i) & mask];
       if (q.t > t) break;
-      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
-      if (dx * dx + dy * dy + dz * dz <= r2) return true;
+      if (inside(q)) return true;
     }
     return false;
   }

@@ -80,25 +80,12 @@ class TimedVoxelGrid {
     b.points = n;
     if (n == 0) return;
     // Group by voxel: Morton codes relative to the batch's lowest key, radix sorted.
-    auto& items = sorter_.items();
-    items.resize(n);
     keys_.resize(n);
-    constexpr std::int32_t kMax = std::numeric_limits<std::int32_t>::max();
-    VoxelKey lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
-    for (std::size_t i = 0; i < n; ++i) {
-      const VoxelKey k = voxel_of(points[i].x, points[i].y, points[i].z, inv_voxel_size_);
-      keys_[i] = k;
-      lo.x = std::min(lo.x, k.x), hi.x = std::max(hi.x, k.x);
-      lo.y = std::min(lo.y, k.y), hi.y = std::max(hi.y, k.y);
-      lo.z = std::min(lo.z, k.z), hi.z = std::max(hi.z, k.z);
-    }
-    DLIVO_ENSURE(static_cast<std::int64_t>(hi.x) - lo.x < (1 << 21) &&
-                     static_cast<std::int64_t>(hi.y) - lo.y < (1 << 21) &&
-                     static_cast<std::int64_t>(hi.z) - lo.z < (1 << 21),
-                 "TimedVoxelGrid: a batch spans more than 2^21 voxels along an axis");
     for (std::size_t i = 0; i < n; ++i)
-      items[i] = {detail::morton_code(keys_[i], lo), static_cast<std::uint32_t>(i)};
-    sorter_.sort();
+      keys_[i] = voxel_of(points[i].x, points[i].y, points[i].z, inv_voxel_size_);
+    detail::morton_sort(
+        n, [&](std::size_t i) { return keys_[i]; }, sorter_, "TimedVoxelGrid batch");
+    const auto& items = sorter_.items();
     for (std::size_t s = 0; s < n;) {
       const VoxelKey key = keys_[items[s].payload];
       std::size_t e = s + 1;

@@ -3,10 +3,14 @@
 // in memory, in linear time.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
+#include <dlivo/core/ensure.hpp>
 #include <dlivo/core/voxel_key.hpp>
 
 namespace dlivo::search::detail {
@@ -58,5 +62,30 @@ class RadixSorter {
  private:
   std::vector<Item> items_, tmp_;
 };
+
+/// Sort the indices 0..n by the Morton code of key_of(i) relative to the lowest key: after it,
+/// sorter.items()[j].payload is the j-th index in z-order, equal keys adjacent and in input
+/// order (the sort is stable). `what` names the caller in the error for keys spanning more
+/// than 2^21 voxels along an axis.
+template <typename KeyOf>
+void morton_sort(std::size_t n, KeyOf&& key_of, RadixSorter& sorter, const char* what) {
+  auto& items = sorter.items();
+  items.resize(n);
+  if (n == 0) return;
+  constexpr std::int32_t kMax = std::numeric_limits<std::int32_t>::max();
+  VoxelKey lo{kMax, kMax, kMax}, hi{-kMax, -kMax, -kMax};
+  for (std::size_t i = 0; i < n; ++i) {
+    const VoxelKey k = key_of(i);
+    lo = {std::min(lo.x, k.x), std::min(lo.y, k.y), std::min(lo.z, k.z)};
+    hi = {std::max(hi.x, k.x), std::max(hi.y, k.y), std::max(hi.z, k.z)};
+  }
+  constexpr std::int64_t kSpan = std::int64_t{1} << 21;
+  DLIVO_ENSURE(std::int64_t{hi.x} - lo.x < kSpan && std::int64_t{hi.y} - lo.y < kSpan &&
+                   std::int64_t{hi.z} - lo.z < kSpan,
+               std::string(what) + ": the keys span more than 2^21 voxels along an axis");
+  for (std::size_t i = 0; i < n; ++i)
+    items[i] = {morton_code(key_of(i), lo), static_cast<std::uint32_t>(i)};
+  sorter.sort();
+}
 
 }  // namespace dlivo::search::detail
