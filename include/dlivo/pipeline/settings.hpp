@@ -24,9 +24,10 @@ struct PipelineSettings {
   bool dynamic_patch_mask = true;
   /// true: the LIO update also registers the points still pending a decision (only static
   /// ones ever enter the maps). A pending point is no known mover, and the points that wait
-  /// are mostly sparse, far structure (the ground ahead of a Livox, seen at a shallow angle):
-  /// without them a vehicle's height drifts. Movers among them find no plane of the static
-  /// map and fall out of the update at its plane-fit and residual gates.
+  /// are mostly sparse, far structure (on a Mid-360 street drive: median range 30 m against
+  /// 13 m for all points, four times the share below the horizon: the road and facades far
+  /// ahead): without them a vehicle's height drifts. Movers among them find no plane of the
+  /// static map and fall out of the update at its plane-fit and residual gates.
   bool lio_uses_pending = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
   /// With a camera in the calibration, longer stretches without an image are reported [s].
