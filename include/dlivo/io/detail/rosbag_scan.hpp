@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include <dlivo/core/ensure.hpp>
@@ -122,6 +123,15 @@ inline void cloud2_to_scan(const RosPointCloud2& m, TimeNs start_ns, TimeNs end_
   }
 }
 
+/// to - from [s]; a difference beyond the int64 range (corrupt stamps) saturates at about
+/// +-292 years instead of overflowing, and reads as a time far outside any scan.
+inline double seconds_apart(TimeNs from, TimeNs to) {
+  constexpr TimeNs kMax = std::numeric_limits<TimeNs>::max();
+  constexpr TimeNs kMin = std::numeric_limits<TimeNs>::min();
+  if (from < 0 ? to > kMax + from : to < kMin + from) return to > from ? 9.2e9 : -9.2e9;
+  return static_cast<double>(to - from) * 1e-9;
+}
+
 /// Livox CustomMsg -> scan: point i was measured at base_ns + offset_time (ns); intensity is
 /// the reflectivity (0-255).
 inline void livox_to_scan(const RosLivoxCloud& m, TimeNs start_ns, TimeNs end_ns, TimeNs base_ns,
@@ -137,7 +147,7 @@ inline void livox_to_scan(const RosLivoxCloud& m, TimeNs start_ns, TimeNs end_ns
   out.start_ns = start_ns;
   out.end_ns = end_ns;
   out.points.resize(m.num_points);
-  const double base_s = static_cast<double>(base_ns - start_ns) * 1e-9;
+  const double base_s = seconds_apart(start_ns, base_ns);
   for (std::size_t i = 0; i < m.num_points; ++i) {
     LidarPoint& p = out.points[i];
     p.p = Eigen::Vector3f(m.x(i), m.y(i), m.z(i));
