@@ -34,6 +34,7 @@ struct Options {
   std::string poses;
   bool no_dynamic = false;
   bool no_td = false;
+  bool no_visibility = false;
   bool no_vio = false;
   bool no_dynamic_patch_mask = false;
   double vio_sigma = -1.0;
@@ -128,6 +129,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
       dlivo::pipeline::default_settings_for(reader.calibration());
   settings.dynamic = !o.no_dynamic;
   settings.time_delayed = !o.no_td;
+  settings.visibility.enabled = !o.no_visibility;
   settings.vio = !o.no_vio && reader.has_camera();
   settings.dynamic_patch_mask = !o.no_dynamic_patch_mask;
   if (o.vio_sigma > 0) settings.camera.vio.update.intensity_sigma = o.vio_sigma;
@@ -170,7 +172,10 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
     progress.update(i + 1, summary.status_line());
   }
   const bool interrupted = dlivo_run::stop_requested() != 0;
-  outputs.write_late_labels(pipeline.finish().late_labels);
+  const dlivo::pipeline::FrameResult& last = pipeline.finish();
+  outputs.write_final(last);
+  for (const auto& p : last.new_map_points) preview.add_point(p);
+  summary.add_final(last);
   outputs.close();
   progress.finish();
   // Also after Ctrl-C: the loop stops between frames and everything below still runs.
@@ -254,6 +259,9 @@ int main(int argc, char** argv) {
                  "known body poses (TUM file): skip odometry, clean the map with these poses");
   app.add_flag("--no-dynamic", o.no_dynamic, "no dynamic detection: every point is static");
   app.add_flag("--no-td", o.no_td, "no time-delayed re-evaluation: unknown points decided at once");
+  app.add_flag("--no-visibility", o.no_visibility,
+               "map points do not wait for later scans to confirm them (none is dropped when "
+               "seen through)");
   app.add_flag("--no-vio", o.no_vio, "no photometric (camera) update; the map is still coloured");
   app.add_flag("--no-dynamic-patch-mask", o.no_dynamic_patch_mask,
                "ablation: the camera branch treats every LiDAR point as static (movers give "

@@ -59,9 +59,12 @@ class RunOutputs {
     ++frames_;
   }
 
-  /// Late labels that arrive after the last frame (end of run).
-  void write_late_labels(const std::vector<dlivo::pipeline::LateLabel>& late) {
-    apply_late_labels(late);
+  /// What the pipeline's finish() decides after the last frame: late labels and the last
+  /// output-map points.
+  void write_final(const dlivo::pipeline::FrameResult& last) {
+    apply_late_labels(last.late_labels);
+    for (const auto& p : last.new_map_points) map_.append(p.p, p.rgb);
+    map_.flush();
   }
 
   void close() {

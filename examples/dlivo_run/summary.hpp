@@ -51,11 +51,9 @@ class Summary {
     total_ms_.push_back(t.total());
     points_ += f.counts.input;
     valid_ += f.counts.valid;
-    dynamic_ += f.counts.dynamic + f.counts.late_dynamic;
-    late_static_ += f.counts.late_static;
-    discarded_ += f.counts.discarded;
+    dynamic_ += f.counts.dynamic;
     pending_now_ = f.counts.pending;
-    camera_colored_ += f.counts.camera_colored;
+    add_counts(f.counts);
     if (f.camera.has_image) ++images_;
     if (f.camera.vio_ran) {
       vio_targets_.push_back(static_cast<double>(f.camera.vio.targets));
@@ -65,6 +63,9 @@ class Summary {
     }
     last_counts_ = f.counts;
   }
+
+  /// What the pipeline's finish() decided after the last frame.
+  void add_final(const dlivo::pipeline::FrameResult& last) { add_counts(last.counts); }
 
   std::string status_line() const {
     char buf[128];
@@ -84,6 +85,14 @@ class Summary {
     f << json_.dump(2) << '\n';
   }
 
+  void add_counts(const dlivo::pipeline::FrameCounts& c) {
+    dynamic_ += c.late_dynamic;
+    late_static_ += c.late_static;
+    discarded_ += c.discarded;
+    camera_colored_ += c.camera_colored;
+    seen_through_ += c.map_seen_through;
+  }
+
   void print(std::ostream& os) const {
     const auto& j = json_;
     os << "dlivo_run summary\n";
@@ -98,7 +107,8 @@ class Summary {
                   valid_, dynamic_, discarded_);
     os << buf;
     os << "  static map    " << j["map_points"] << " points (" << j["camera_colored_map_points"]
-       << " coloured from images) -> static_map.ply, map_preview.png\n";
+       << " coloured from images; " << j["map_points_seen_through"]
+       << " seen through later, left out) -> static_map.ply, map_preview.png\n";
     if (j["images_used"].get<std::size_t>() > 0)
       os << "  camera        " << j["images_used"] << " images, " << j["vio_updates"]
          << " VIO updates (" << j["vio_rejected_updates"] << " rejected), "
@@ -131,6 +141,7 @@ class Summary {
   bool known_poses_;
   std::size_t frames_ = 0, posed_ = 0, points_ = 0, valid_ = 0, dynamic_ = 0;
   std::size_t late_static_ = 0, discarded_ = 0, pending_now_ = 0, nan_points_ = 0;
+  std::size_t seen_through_ = 0;
   dlivo::TimeNs first_stamp_ = -1, last_stamp_ = -1;
   std::array<std::vector<double>, dlivo::pipeline::kStageNames.size()> stage_ms_;
   std::vector<double> total_ms_;
@@ -187,6 +198,7 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"mode", known_poses_ ? "known poses" : "odometry"},
       {"dynamic_detection", settings_.dynamic},
       {"time_delayed", settings_.time_delayed},
+      {"visibility_filter", settings_.dynamic && settings_.visibility.enabled},
       {"vio", settings_.vio},
       {"dynamic_patch_mask", settings_.dynamic_patch_mask},
       {"interrupted", interrupted},
@@ -199,6 +211,7 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"discarded_points", discarded_},
       {"map_points", outputs.map_points()},
       {"camera_colored_map_points", camera_colored_},
+      {"map_points_seen_through", seen_through_},
       {"images_used", images_},
       {"vio_updates", vio_updates_},
       {"vio_rejected_updates", vio_rejected_},

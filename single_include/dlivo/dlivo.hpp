@@ -10455,6 +10455,9 @@ class ColoredMap {
     return inserted;
   }
 
+  /// Frees the voxel of `p` again (a point that was taken back, e.g. found to be a mover).
+  void forget(const Eigen::Vector3f& p) { occupied_.erase(voxel_key(p, inv_voxel_)); }
+
   /// Forgets far voxels when a sweep is due; call once per frame with the sensor position.
   void maintain(const Eigen::Vector3f& sensor) {
     if (!due_sweep_) return;
@@ -12582,8 +12585,10 @@ struct FrameCounts {
   std::size_t dynamic = 0;                                       ///< labelled dynamic this frame
   std::size_t pending = 0;                                       ///< waiting in the delayed queue
   std::size_t late_static = 0, late_dynamic = 0, discarded = 0;  ///< decided late this frame
-  std::size_t residuals = 0;       ///< point-to-plane residuals of the LIO update
-  std::size_t map_points = 0;      ///< points added to the output map
+  std::size_t residuals = 0;   ///< point-to-plane residuals of the LIO update
+  std::size_t map_points = 0;  ///< points added to the output map
+  /// Points taken back before they reached the output map: later scans saw through them.
+  std::size_t map_seen_through = 0;
   std::size_t camera_colored = 0;  ///< of those, coloured from the camera image
 };
 
@@ -12593,7 +12598,9 @@ struct FrameResult {
   bool has_pose = false;             ///< false while the estimator is not initialised
   StampedPose pose;                  ///< T_WB at scan end
   std::vector<std::uint8_t> labels;  ///< one per input point: 0 static, 1 dynamic, 2 unknown
-  std::vector<map::ColoredPoint> new_map_points;  ///< entered the output map this frame
+  /// Entered the output map this frame: with the visibility filter on, points of the frame
+  /// PipelineSettings::visibility.hold_frames earlier (each keeps its own image's colour).
+  std::vector<map::ColoredPoint> new_map_points;
   std::vector<LateLabel> late_labels;
   FrameTiming timing;
   FrameCounts counts;
@@ -12739,6 +12746,310 @@ class KnownPoses {
 #include <type_traits>
 #include <vector>
 
+// ---- begin dlivo/map/visibility_filter.hpp ----
+// VisibilityFilter: new output-map points wait a few frames, and a point that later scans see
+// through (their beams pass its place and return from beyond) is dropped: a mover the detector
+// let through has left that place, structure has not.
+//
+// This is free-space evidence, which the S-T normals do not use: a missed mover is caught
+// after the fact, from the empty place it leaves behind (as visibility-based map cleaning
+// does). A point that no later scan sees through, because it stays occluded, out of view or
+// is real structure, is kept; a mover that stands still for the whole wait is kept too.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+// ---- begin dlivo/map/range_image.hpp ----
+// RangeImage: the nearest return of one scan per direction cell (azimuth x elevation around the
+// scan's origin, world axes), to ask of any point whether the scan saw through it.
+//
+// A later scan "sees through" a point p when, in p's direction cell, even its nearest return lies
+// well beyond p: the beam crossed p's place and found it empty. The nearest return makes the test
+// conservative: a cell that holds any return near p (or in front of it) gives no such evidence.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+
+namespace dlivo::map {
+
+struct RangeImageSettings {
+  /// Cell size along azimuth and elevation [deg]. Narrower than a spinning LiDAR's beam spacing
+  /// (OS1-32: 1.4 deg vertically): a cell then holds one beam, and the range of a grazing surface
+  /// varies little across it.
+  double azimuth_resolution = 0.25;
+  double elevation_resolution = 0.25;
+};
+
+namespace detail {
+
+/// atan2(y, x) within 1e-4 rad: an odd polynomial of degree 7 for atan on [0, 1] (coefficients
+/// fitted for the least maximum error), folded into the four quadrants. Cells are 4e-3 rad wide.
+inline float fast_atan2(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay);
+  if (hi == 0.0f) return 0.0f;
+  const float a = std::min(ax, ay) / hi;
+  const float s = a * a;
+  float r = a * (0.99921381f + s * (-0.3211749f + s * (0.14626429f + s * -0.03898639f)));
+  constexpr float kHalfPi = 1.57079632679f, kPi = 3.14159265359f;
+  if (ay > ax) r = kHalfPi - r;
+  if (x < 0.0f) r = kPi - r;
+  return y < 0.0f ? -r : r;
+}
+
+}  // namespace detail
+
+class RangeImage {
+ public:
+  explicit RangeImage(const RangeImageSettings& s = {}) { configure(s); }
+
+  /// Sets the resolution and allocates the cells (all empty).
+  void configure(const RangeImageSettings& s) {
+    DLIVO_ENSURE(s.azimuth_resolution > 0.0 && s.elevation_resolution > 0.0 &&
+                     s.azimuth_resolution <= 90.0 && s.elevation_resolution <= 90.0,
+                 "range image: resolutions must be in (0, 90] deg");
+    constexpr double kDeg = 3.14159265358979323846 / 180.0;
+    inv_az_ = static_cast<float>(1.0 / (s.azimuth_resolution * kDeg));
+    inv_el_ = static_cast<float>(1.0 / (s.elevation_resolution * kDeg));
+    cols_ = static_cast<int>(std::ceil(360.0 / s.azimuth_resolution));
+    rows_ = static_cast<int>(std::ceil(180.0 / s.elevation_resolution)) + 1;
+    const std::size_t cells = static_cast<std::size_t>(cols_) * static_cast<std::size_t>(rows_);
+    nearest_.assign(cells, kEmpty);
+    point_.assign(cells, Eigen::Vector3f::Zero());
+    touched_.clear();
+  }
+
+  /// Replaces the image with the returns points[0..n) seen from `origin` (world frame).
+  void build(const Eigen::Vector3f& origin, const Eigen::Vector3f* points, std::size_t n) {
+    for (const std::uint32_t c : touched_) nearest_[c] = kEmpty;
+    touched_.clear();
+    origin_ = origin;
+    for (std::size_t i = 0; i < n; ++i) {
+      float range = 0.0f;
+      const std::uint32_t c = cell_of(points[i], range);
+      if (c == kNoCell) continue;
+      float& slot = nearest_[c];
+      if (slot == kEmpty) touched_.push_back(c);
+      if (range < slot) slot = range, point_[c] = points[i];
+    }
+  }
+
+  /// The nearest return in p's cell: its range [m] (0 when the cell holds no return) and, in
+  /// `where`, the return itself; p's own range from the origin in `range`.
+  float nearest_return(const Eigen::Vector3f& p, float& range,
+                       Eigen::Vector3f* where = nullptr) const {
+    const std::uint32_t c = cell_of(p, range);
+    if (c == kNoCell || nearest_[c] == kEmpty) return 0.0f;
+    if (where != nullptr) *where = point_[c];
+    return nearest_[c];
+  }
+
+  const Eigen::Vector3f& origin() const { return origin_; }
+  std::size_t occupied_cells() const { return touched_.size(); }
+  int cols() const { return cols_; }
+  int rows() const { return rows_; }
+
+ private:
+  static constexpr float kEmpty = 3.0e38f;
+  static constexpr std::uint32_t kNoCell = 0xffffffffu;
+
+  std::uint32_t cell_of(const Eigen::Vector3f& p, float& range) const {
+    const Eigen::Vector3f d = p - origin_;
+    const float horizontal = std::sqrt(d.x() * d.x() + d.y() * d.y());
+    range = std::sqrt(horizontal * horizontal + d.z() * d.z());
+    if (!(range > 1e-3f) || !(range < 1e6f)) return kNoCell;  // also rejects NaN
+    constexpr float kPi = 3.14159265359f;
+    const float az = detail::fast_atan2(d.y(), d.x()) + kPi;              // [0, 2 pi]
+    const float el = detail::fast_atan2(d.z(), horizontal) + 0.5f * kPi;  // [0, pi]
+    const int col = std::min(static_cast<int>(az * inv_az_), cols_ - 1);
+    const int row = std::min(static_cast<int>(el * inv_el_), rows_ - 1);
+    return static_cast<std::uint32_t>(row) * static_cast<std::uint32_t>(cols_) +
+           static_cast<std::uint32_t>(col);
+  }
+
+  float inv_az_ = 1.0f, inv_el_ = 1.0f;
+  int cols_ = 0, rows_ = 0;
+  Eigen::Vector3f origin_ = Eigen::Vector3f::Zero();
+  std::vector<float> nearest_;          ///< nearest range per cell, kEmpty where none
+  std::vector<Eigen::Vector3f> point_;  ///< the nearest return of each cell
+  std::vector<std::uint32_t> touched_;  ///< cells set by the last build, to clear them cheaply
+};
+
+}  // namespace dlivo::map
+// ---- end dlivo/map/range_image.hpp ----
+
+namespace dlivo::map {
+
+struct VisibilityFilterSettings {
+  bool enabled = true;
+  /// Only points near this frame's dynamic points wait (where a missed part of a mover can
+  /// be): within one cell of this size around a cell holding one [m]; 0: every point waits.
+  double near_dynamic_cell = 1.0;
+  bool near_pending = false;  ///< points near undecided points wait too
+  /// Frames a new point waits, tested against each later scan [frames]; at 10 Hz, 2 s (a
+  /// mover seen from behind, or crossing slowly, can cover its old place for a second).
+  int hold_frames = 20;
+  /// Scans that must see through a point to drop it, and more of them than see it [count].
+  int min_seen_through = 2;
+  /// A return counts as beyond p when it is farther than p's range plus absolute + relative *
+  /// range: well outside range noise, and a mover's depth (a person is ~0.3 m deep) [m], [].
+  double margin_absolute = 0.3;
+  double margin_relative = 0.02;
+  /// Returns within absolute + relative * range of p's range count as seeing p [m], [].
+  double seen_absolute = 0.05;
+  double seen_relative = 0.01;
+  /// The beam must pass this close to p: absolute + relative * range [m], []. A cell is wider
+  /// than that; the check keeps a beam that grazes past a surface point from counting.
+  double ray_absolute = 0.05;
+  double ray_relative = 0.002;
+  /// A point seen by this many scans and seen through by none is released before its wait
+  /// ends (it is structure in view; keeps the wait cheap) [count].
+  int early_accept = 5;
+  /// Points farther than this from the testing scan's origin are not tested: there a cell
+  /// spans more than a mover's size [m].
+  double max_range = 30.0;
+  /// Cells of 0.5 x 1.5 deg: a spinning LiDAR's beam (1.4 deg apart on an OS1-32) falls in
+  /// most rows, so a point seen from a new place is tested by some beam.
+  RangeImageSettings image{0.5, 1.5};
+};
+
+/// Counts of one frame.
+struct VisibilityFrameStats {
+  std::size_t held = 0;      ///< points waiting after this frame
+  std::size_t released = 0;  ///< points whose wait ended this frame and were kept
+  std::size_t dropped = 0;   ///< points whose wait ended this frame, seen through
+};
+
+template <class Item>
+class VisibilityFilter {
+ public:
+  using Settings = VisibilityFilterSettings;
+
+  explicit VisibilityFilter(const Settings& s = {}) { configure(s); }
+
+  void configure(const Settings& s) {
+    DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
+                 "visibility filter: hold_frames and min_seen_through must be at least 1");
+    DLIVO_ENSURE(s.margin_absolute >= 0.0 && s.margin_relative >= 0.0 && s.seen_absolute >= 0.0 &&
+                     s.seen_relative >= 0.0 && s.max_range > 0.0,
+                 "visibility filter: margins must be non-negative, max_range positive");
+    settings_ = s;
+    image_.configure(s.image);
+    clear();
+  }
+  const Settings& settings() const { return settings_; }
+
+  void clear() {
+    entries_.clear();
+    head_ = 0;
+    frame_ = 0;
+  }
+
+  /// A new point of the current frame, at world position p.
+  void hold(const Item& item, const Eigen::Vector3f& p) {
+    entries_.push_back({item, p, frame_, 0, 0, false});
+  }
+
+  /// End of the current frame, whose scan (world-frame returns seen from `origin`) tests the
+  /// points held by earlier frames. Kept points whose wait is over are appended to `kept`,
+  /// dropped ones to `dropped` (the caller frees their place).
+  VisibilityFrameStats end_frame(const Eigen::Vector3f& origin, const Eigen::Vector3f* returns,
+                                 std::size_t n, std::vector<Item>& kept,
+                                 std::vector<Item>& dropped) {
+    image_.build(origin, returns, n);
+    VisibilityFrameStats stats;
+    const int early = settings_.early_accept;
+    for (std::size_t i = head_; i < entries_.size(); ++i) {
+      Entry& e = entries_[i];
+      if (e.decided || e.frame == frame_) continue;
+      vote(e);
+      if (early > 0 && e.seen >= early && e.through == 0) release(e, kept, dropped, stats);
+    }
+    ++frame_;
+    while (head_ < entries_.size() &&
+           frame_ - entries_[head_].frame > static_cast<std::uint32_t>(settings_.hold_frames))
+      release(entries_[head_++], kept, dropped, stats);
+    compact();
+    stats.held = entries_.size() - head_;
+    return stats;
+  }
+
+  /// End of a run: every waiting point is decided on the evidence it has.
+  VisibilityFrameStats flush(std::vector<Item>& kept, std::vector<Item>& dropped) {
+    VisibilityFrameStats stats;
+    while (head_ < entries_.size()) release(entries_[head_++], kept, dropped, stats);
+    compact();
+    return stats;
+  }
+
+  std::size_t held() const { return entries_.size() - head_; }
+  const RangeImage& range_image() const { return image_; }
+
+ private:
+  struct Entry {
+    Item item;
+    Eigen::Vector3f p;
+    std::uint32_t frame;  ///< the frame that held it
+    std::uint16_t through, seen;
+    bool decided;  ///< released early; waits only for its turn to leave the buffer
+  };
+
+  void vote(Entry& e) const {
+    float range = 0.0f;
+    Eigen::Vector3f m = Eigen::Vector3f::Zero();
+    const float nearest = image_.nearest_return(e.p, range, &m);
+    if (nearest <= 0.0f || range > static_cast<float>(settings_.max_range)) return;
+    const auto beyond = static_cast<float>(settings_.margin_absolute +
+                                           settings_.margin_relative * static_cast<double>(range));
+    const auto near = static_cast<float>(settings_.seen_absolute +
+                                         settings_.seen_relative * static_cast<double>(range));
+    if (nearest > range + beyond) {
+      // Distance of p from the beam's line through the origin and m.
+      const Eigen::Vector3f o = image_.origin();
+      const Eigen::Vector3f dir = (m - o) / nearest;
+      const float off = ((e.p - o) - dir * dir.dot(e.p - o)).norm();
+      const auto tol = static_cast<float>(settings_.ray_absolute +
+                                          settings_.ray_relative * static_cast<double>(range));
+      if (off < tol && e.through < 0xffff) ++e.through;
+    } else if (nearest > range - near && nearest < range + near) {
+      if (e.seen < 0xffff) ++e.seen;
+    }
+  }
+
+  void release(Entry& e, std::vector<Item>& kept, std::vector<Item>& dropped,
+               VisibilityFrameStats& stats) const {
+    if (e.decided) return;
+    e.decided = true;
+    const bool seen_through = e.through >= settings_.min_seen_through && e.through > e.seen;
+    (seen_through ? dropped : kept).push_back(e.item);
+    ++(seen_through ? stats.dropped : stats.released);
+  }
+
+  /// Moves the waiting entries to the front once the released ones fill half the buffer, so
+  /// the buffer's size stays bounded by the points of hold_frames + 1 frames (no reallocation
+  /// once it has grown to that).
+  void compact() {
+    if (head_ == 0 || 2 * head_ < entries_.size()) return;
+    entries_.erase(entries_.begin(), entries_.begin() + static_cast<std::ptrdiff_t>(head_));
+    head_ = 0;
+  }
+
+  Settings settings_;
+  RangeImage image_;
+  std::vector<Entry> entries_;
+  std::size_t head_ = 0;
+  std::uint32_t frame_ = 0;
+};
+
+}  // namespace dlivo::map
+// ---- end dlivo/map/visibility_filter.hpp ----
 // ---- begin dlivo/pipeline/settings.hpp ----
 // Settings of the composed system, and their defaults for a given LiDAR traits struct.
 
@@ -13112,6 +13423,9 @@ struct PipelineSettings {
   lio::EstimatorSettings lio;
   dynamic::DetectorSettings detector;
   map::ColoredMapSettings output_map;
+  /// With the dynamic detector on, new output-map points wait and are dropped when later
+  /// scans see through them (a mover the detector missed); `enabled` false: no wait.
+  map::VisibilityFilterSettings visibility;
 };
 
 /// The defaults, with the overrides a sensor's traits struct states.
@@ -13174,7 +13488,8 @@ class Pipeline {
         settings_(settings),
         known_poses_(std::move(known_poses)),
         detector_(detector_settings(settings)),
-        output_map_(settings.output_map) {
+        output_map_(settings.output_map),
+        visibility_(settings.visibility) {
     range_ = lidar::RangeFilterSettings::from(calib.lidar);
     if (!known_poses_) estimator_ = std::make_unique<Estimator>(calib, settings.lio);
     if constexpr (CameraTraits::kHasCamera) {
@@ -13217,14 +13532,23 @@ class Pipeline {
     return h;
   }
 
-  /// End of a run: points still pending are discarded; their late labels are returned.
+  /// End of a run: points still pending are discarded; their late labels are returned, and
+  /// the output-map points still waiting for the visibility test are decided (the kept ones
+  /// in new_map_points, counted in counts).
   const FrameResult& finish() {
     result_.late_labels.clear();
     result_.new_map_points.clear();
+    result_.counts = {};
     late_static_.clear();
     if (settings_.dynamic) {
       detector_.flush();
       collect_released();
+    }
+    if (filters_visibility()) {
+      kept_.clear();
+      dropped_.clear();
+      visibility_.flush(kept_, dropped_);
+      publish(kept_, dropped_);
     }
     return result_;
   }
@@ -13460,6 +13784,7 @@ class Pipeline {
     ScopedStage stage(result_.timing, Stage::kMap);
     const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
     late_static_.clear();
+    if (filters_visibility()) mark_near_dynamic(correction);
     for (std::size_t i = 0; i < labels_.size(); ++i) {
       const PointLabel label = dynamic::to_point_label(labels_[i]);
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
@@ -13475,7 +13800,65 @@ class Pipeline {
       if (!map_built_this_frame_) estimator_->insert_update_points();
       if (!late_static_.empty()) estimator_->insert(late_static_);
     }
+    if (filters_visibility()) test_visibility(correction);
     output_map_.maintain(T_upd_.translation().cast<float>());
+  }
+
+  bool filters_visibility() const { return settings_.dynamic && settings_.visibility.enabled; }
+
+  /// The cells next to this frame's dynamic points: new map points there wait for the
+  /// visibility test, the others enter the output map at once.
+  void mark_near_dynamic(const Eigen::Isometry3f& correction) {
+    const map::VisibilityFilterSettings& v = settings_.visibility;
+    near_dynamic_.clear();
+    if (v.near_dynamic_cell <= 0.0) return;
+    const auto inv = static_cast<float>(1.0 / v.near_dynamic_cell);
+    dynamic_cells_.clear();
+    for (std::size_t i = 0; i < labels_.size(); ++i) {
+      const bool mover = labels_[i] == dynamic::Label::kDynamic ||
+                         (v.near_pending && labels_[i] == dynamic::Label::kPending);
+      if (!mover) continue;
+      const Eigen::Vector3f p = correction * world_[i];
+      dynamic_cells_.try_emplace(search::voxel_of(p.x(), p.y(), p.z(), inv), 1);
+    }
+    dynamic_cells_.for_each([&](const VoxelKey& k, std::uint8_t) {
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            near_dynamic_.try_emplace({k.x + dx, k.y + dy, k.z + dz}, 1);
+    });
+  }
+  bool waits(const Eigen::Vector3f& p, bool late) const {
+    if (!filters_visibility()) return false;
+    const double cell = settings_.visibility.near_dynamic_cell;
+    if (late || cell <= 0.0) return true;
+    const auto inv = static_cast<float>(1.0 / cell);
+    return near_dynamic_.find(search::voxel_of(p.x(), p.y(), p.z(), inv)) != nullptr;
+  }
+
+  /// This scan (every valid return, at the updated pose) tests the points that wait; those
+  /// whose wait ended reach the output map, or free their voxel when seen through.
+  void test_visibility(const Eigen::Isometry3f& correction) {
+    returns_W_.resize(world_.size());
+    for (std::size_t i = 0; i < world_.size(); ++i) returns_W_[i] = correction * world_[i];
+    const Eigen::Vector3f origin = (T_upd_ * calib_.lidar.T_imu_lidar).translation().cast<float>();
+    kept_.clear();
+    dropped_.clear();
+    visibility_.end_frame(origin, returns_W_.data(), returns_W_.size(), kept_, dropped_);
+    publish(kept_, dropped_);
+  }
+
+  void publish(const std::vector<map::ColoredPoint>& kept,
+               const std::vector<map::ColoredPoint>& dropped) {
+    for (const map::ColoredPoint& p : kept) emit(p);
+    for (const map::ColoredPoint& p : dropped) output_map_.forget(p.p);
+    result_.counts.map_seen_through += dropped.size();
+  }
+
+  void emit(const map::ColoredPoint& p) {
+    result_.new_map_points.push_back(p);
+    ++result_.counts.map_points;
+    if (p.camera_colored()) ++result_.counts.camera_colored;
   }
 
   /// Late fates of earlier scans: static ones join both maps, all rewrite labels.
@@ -13488,7 +13871,7 @@ class Pipeline {
       if (r.fate == dynamic::Fate::kStatic) {
         ++result_.counts.late_static;
         late_static_.push_back(r.p);
-        add_to_output_map(r.p, -1.0f);
+        add_to_output_map(r.p, -1.0f, true);
       } else if (r.fate == dynamic::Fate::kDynamic) {
         ++result_.counts.late_dynamic;
       } else {
@@ -13497,18 +13880,19 @@ class Pipeline {
     }
   }
 
-  void add_to_output_map(const Eigen::Vector3f& p, float intensity) {
+  /// `late`: a point decided late (it waited in the queue; it always waits here too).
+  void add_to_output_map(const Eigen::Vector3f& p, float intensity, bool late = false) {
     if (!output_map_.try_insert(p)) return;
     map::ColoredPoint cp;
     cp.p = p;
-    if (camera_ && camera_->color(p, cp.rgb)) {
+    if (camera_ && camera_->color(p, cp.rgb))
       cp.color_stamp_ns = camera_->image_stamp();
-      ++result_.counts.camera_colored;
-    } else {
+    else
       cp.rgb = gray_from_intensity(intensity);
-    }
-    result_.new_map_points.push_back(cp);
-    ++result_.counts.map_points;
+    if (waits(p, late))
+      visibility_.hold(cp, p);
+    else
+      emit(cp);
   }
 
   /// Without a camera the map is shaded by intensity, scaled by the first scan's 95th
@@ -13553,6 +13937,7 @@ class Pipeline {
   std::unique_ptr<CameraBranch<CameraModel>> camera_;
   dynamic::DynamicDetector<> detector_;
   map::ColoredMap output_map_;
+  map::VisibilityFilter<map::ColoredPoint> visibility_;
   lidar::RangeFilterSettings range_;
 
   std::optional<TimeNs> clock_origin_;
@@ -13571,6 +13956,9 @@ class Pipeline {
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
   std::vector<Eigen::Vector3f> static_W_, masked_W_;
+  std::vector<Eigen::Vector3f> returns_W_;
+  std::vector<map::ColoredPoint> kept_, dropped_;
+  search::VoxelHashMap<std::uint8_t> dynamic_cells_, near_dynamic_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
   bool map_built_this_frame_ = false;
   PipelineHealth run_health_;

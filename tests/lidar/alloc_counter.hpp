@@ -23,15 +23,17 @@ struct AllocationCounter {
 }  // namespace dlivo::test
 
 #ifdef DLIVO_TEST_COUNT_ALLOCATIONS
-void* operator new(std::size_t size) {
+// Not inlined: where GCC sees malloc and free inside inlined replacements, it reports a
+// (false) mismatch of allocation and deallocation functions.
+[[gnu::noinline]] void* operator new(std::size_t size) {
   if (dlivo::test::g_count_allocations) ++dlivo::test::g_allocations;
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept {
+[[gnu::noinline]] void operator delete(void* p) noexcept {
   std::free(p);
 }
-void operator delete(void* p, std::size_t) noexcept {
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }
 #endif

@@ -24,7 +24,8 @@ using Tweak = std::function<void(dlivo::pipeline::PipelineSettings&)>;
 
 /// Runs the pipeline with odometry over a generated sequence, feeding each image before its
 /// scan. The colour of a map point is attributed to a mover when the ground-truth mover mask
-/// of its image is set at the pixel it projects to with the estimated pose of that frame, or
+/// of its image (found by the point's colour stamp: points reach the map after the visibility
+/// filter's wait) is set at the pixel it projects to with the estimated pose of that frame, or
 /// at one of the pixel's 8 neighbours (bilinear colour reads 4 pixels; one more for the pose).
 RunResult run(const dlivo::sim::SequenceSpec& spec, const Tweak& tweak = {}) {
   dlivo::sim::Generator gen(spec);
@@ -40,7 +41,31 @@ RunResult run(const dlivo::sim::SequenceSpec& spec, const Tweak& tweak = {}) {
   dlivo::Image image;
   std::vector<std::uint8_t> instances;
   std::vector<dlivo::StampedPose> est, truth;
+  struct ImageFrame {
+    std::vector<std::uint8_t> instances;
+    Eigen::Isometry3d T_CW;
+  };
+  std::map<dlivo::TimeNs, ImageFrame> frames;  // by image stamp
   RunResult out;
+  auto score_colours = [&](const dlivo::pipeline::FrameResult& frame) {
+    for (const auto& p : frame.new_map_points) {
+      if (!p.camera_colored()) continue;
+      const auto it = frames.find(p.color_stamp_ns);
+      REQUIRE(it != frames.end());
+      ++out.colored;
+      Eigen::Vector2d u = Eigen::Vector2d::Zero();
+      if (!camera.project(it->second.T_CW * p.p.cast<double>(), u)) continue;
+      bool mover = false;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = static_cast<int>(std::lround(u.x())) + dx;
+          const int y = static_cast<int>(std::lround(u.y())) + dy;
+          if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
+          mover = mover || it->second.instances[static_cast<std::size_t>(y) * image.width + x] != 0;
+        }
+      if (mover) ++out.colored_mover;
+    }
+  };
   for (int k = 0; k < gen.scan_count(); ++k) {
     gen.scan(k, sim_scan);
     gen.image(k, image, &instances);
@@ -54,30 +79,14 @@ RunResult run(const dlivo::sim::SequenceSpec& spec, const Tweak& tweak = {}) {
     truth.push_back(gen.pose_at(frame.end_ns));
     if (frame.camera.vio.updated) ++out.vio_updates;
     if (frame.camera.vio.rejected) ++out.vio_rejected;
-    // Map points of this frame were coloured from this frame's image (the pipeline colours
-    // at insertion): check their pixels in its mover mask.
+    // The pipeline colours a point from the image of the scan that adds it.
     Eigen::Isometry3d T_WB = Eigen::Isometry3d::Identity();
     T_WB.linear() = frame.pose.q.toRotationMatrix();
     T_WB.translation() = frame.pose.p;
-    const Eigen::Isometry3d T_CW = (T_WB * T_imu_cam).inverse();
-    for (const auto& p : frame.new_map_points) {
-      if (!p.camera_colored()) continue;
-      REQUIRE(p.color_stamp_ns == image.stamp_ns);
-      ++out.colored;
-      Eigen::Vector2d u = Eigen::Vector2d::Zero();
-      if (!camera.project(T_CW * p.p.cast<double>(), u)) continue;
-      bool mover = false;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = static_cast<int>(std::lround(u.x())) + dx;
-          const int y = static_cast<int>(std::lround(u.y())) + dy;
-          if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
-          mover = mover || instances[static_cast<std::size_t>(y) * image.width + x] != 0;
-        }
-      if (mover) ++out.colored_mover;
-    }
+    frames[image.stamp_ns] = {instances, (T_WB * T_imu_cam).inverse()};
+    score_colours(frame);
   }
-  pipeline.finish();
+  score_colours(pipeline.finish());
   out.ate = dlivo::eval::compute_ate(truth, est).stats.rmse;
   return out;
 }
@@ -117,10 +126,12 @@ TEST_CASE("the coloured map takes almost no colour from movers") {
                                << " from a mover (" << 100 * share << " %), ATE " << r.ate * 100
                                << " cm");
   REQUIRE(r.colored > 10000);
-  // The target is 1 %; measured 6.6 %, not yet diagnosed (candidates: mover points
-  // the detector labels static, which then take the mover's colour, and wall points seen
-  // through gaps of the beam pattern on a mover): warn until it is met, fail on regression.
+  // The target is 1 %; measured 3.7 % (6.6 % before the output map's visibility
+  // filter took back the mover points the detector missed). What remains is mostly static
+  // points coloured next to a mover's outline, where no LiDAR point of the mover falls within
+  // the mask radius (beam gaps, the mover's motion between its points and the image), and
+  // mover points no later scan saw through: warn until it is met, fail on regression.
   WARN(share < 0.01);
-  CHECK(share < 0.08);
+  CHECK(share < 0.05);
   CHECK(r.ate < 0.05);
 }

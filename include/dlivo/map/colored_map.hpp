@@ -45,6 +45,9 @@ class ColoredMap {
     return inserted;
   }
 
+  /// Frees the voxel of `p` again (a point that was taken back, e.g. found to be a mover).
+  void forget(const Eigen::Vector3f& p) { occupied_.erase(voxel_key(p, inv_voxel_)); }
+
   /// Forgets far voxels when a sweep is due; call once per frame with the sensor position.
   void maintain(const Eigen::Vector3f& sensor) {
     if (!due_sweep_) return;

@@ -30,8 +30,10 @@ struct FrameCounts {
   std::size_t dynamic = 0;                                       ///< labelled dynamic this frame
   std::size_t pending = 0;                                       ///< waiting in the delayed queue
   std::size_t late_static = 0, late_dynamic = 0, discarded = 0;  ///< decided late this frame
-  std::size_t residuals = 0;       ///< point-to-plane residuals of the LIO update
-  std::size_t map_points = 0;      ///< points added to the output map
+  std::size_t residuals = 0;   ///< point-to-plane residuals of the LIO update
+  std::size_t map_points = 0;  ///< points added to the output map
+  /// Points taken back before they reached the output map: later scans saw through them.
+  std::size_t map_seen_through = 0;
   std::size_t camera_colored = 0;  ///< of those, coloured from the camera image
 };
 
@@ -41,7 +43,9 @@ struct FrameResult {
   bool has_pose = false;             ///< false while the estimator is not initialised
   StampedPose pose;                  ///< T_WB at scan end
   std::vector<std::uint8_t> labels;  ///< one per input point: 0 static, 1 dynamic, 2 unknown
-  std::vector<map::ColoredPoint> new_map_points;  ///< entered the output map this frame
+  /// Entered the output map this frame: with the visibility filter on, points of the frame
+  /// PipelineSettings::visibility.hold_frames earlier (each keeps its own image's colour).
+  std::vector<map::ColoredPoint> new_map_points;
   std::vector<LateLabel> late_labels;
   FrameTiming timing;
   FrameCounts counts;

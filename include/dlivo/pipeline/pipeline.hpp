@@ -36,10 +36,12 @@
 #include <dlivo/lio/estimator.hpp>
 #include <dlivo/map/colored_map.hpp>
 #include <dlivo/map/plane.hpp>
+#include <dlivo/map/visibility_filter.hpp>
 #include <dlivo/pipeline/camera_branch.hpp>
 #include <dlivo/pipeline/frame_result.hpp>
 #include <dlivo/pipeline/known_poses.hpp>
 #include <dlivo/pipeline/settings.hpp>
+#include <dlivo/search/voxel_hash.hpp>
 #include <dlivo/sensors/generic.hpp>
 #include <dlivo/sensors/traits.hpp>
 
@@ -76,7 +78,8 @@ class Pipeline {
         settings_(settings),
         known_poses_(std::move(known_poses)),
         detector_(detector_settings(settings)),
-        output_map_(settings.output_map) {
+        output_map_(settings.output_map),
+        visibility_(settings.visibility) {
     range_ = lidar::RangeFilterSettings::from(calib.lidar);
     if (!known_poses_) estimator_ = std::make_unique<Estimator>(calib, settings.lio);
     if constexpr (CameraTraits::kHasCamera) {
@@ -119,14 +122,23 @@ class Pipeline {
     return h;
   }
 
-  /// End of a run: points still pending are discarded; their late labels are returned.
+  /// End of a run: points still pending are discarded; their late labels are returned, and
+  /// the output-map points still waiting for the visibility test are decided (the kept ones
+  /// in new_map_points, counted in counts).
   const FrameResult& finish() {
     result_.late_labels.clear();
     result_.new_map_points.clear();
+    result_.counts = {};
     late_static_.clear();
     if (settings_.dynamic) {
       detector_.flush();
       collect_released();
+    }
+    if (filters_visibility()) {
+      kept_.clear();
+      dropped_.clear();
+      visibility_.flush(kept_, dropped_);
+      publish(kept_, dropped_);
     }
     return result_;
   }
@@ -362,6 +374,7 @@ class Pipeline {
     ScopedStage stage(result_.timing, Stage::kMap);
     const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
     late_static_.clear();
+    if (filters_visibility()) mark_near_dynamic(correction);
     for (std::size_t i = 0; i < labels_.size(); ++i) {
       const PointLabel label = dynamic::to_point_label(labels_[i]);
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
@@ -377,7 +390,65 @@ class Pipeline {
       if (!map_built_this_frame_) estimator_->insert_update_points();
       if (!late_static_.empty()) estimator_->insert(late_static_);
     }
+    if (filters_visibility()) test_visibility(correction);
     output_map_.maintain(T_upd_.translation().cast<float>());
+  }
+
+  bool filters_visibility() const { return settings_.dynamic && settings_.visibility.enabled; }
+
+  /// The cells next to this frame's dynamic points: new map points there wait for the
+  /// visibility test, the others enter the output map at once.
+  void mark_near_dynamic(const Eigen::Isometry3f& correction) {
+    const map::VisibilityFilterSettings& v = settings_.visibility;
+    near_dynamic_.clear();
+    if (v.near_dynamic_cell <= 0.0) return;
+    const auto inv = static_cast<float>(1.0 / v.near_dynamic_cell);
+    dynamic_cells_.clear();
+    for (std::size_t i = 0; i < labels_.size(); ++i) {
+      const bool mover = labels_[i] == dynamic::Label::kDynamic ||
+                         (v.near_pending && labels_[i] == dynamic::Label::kPending);
+      if (!mover) continue;
+      const Eigen::Vector3f p = correction * world_[i];
+      dynamic_cells_.try_emplace(search::voxel_of(p.x(), p.y(), p.z(), inv), 1);
+    }
+    dynamic_cells_.for_each([&](const VoxelKey& k, std::uint8_t) {
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            near_dynamic_.try_emplace({k.x + dx, k.y + dy, k.z + dz}, 1);
+    });
+  }
+  bool waits(const Eigen::Vector3f& p, bool late) const {
+    if (!filters_visibility()) return false;
+    const double cell = settings_.visibility.near_dynamic_cell;
+    if (late || cell <= 0.0) return true;
+    const auto inv = static_cast<float>(1.0 / cell);
+    return near_dynamic_.find(search::voxel_of(p.x(), p.y(), p.z(), inv)) != nullptr;
+  }
+
+  /// This scan (every valid return, at the updated pose) tests the points that wait; those
+  /// whose wait ended reach the output map, or free their voxel when seen through.
+  void test_visibility(const Eigen::Isometry3f& correction) {
+    returns_W_.resize(world_.size());
+    for (std::size_t i = 0; i < world_.size(); ++i) returns_W_[i] = correction * world_[i];
+    const Eigen::Vector3f origin = (T_upd_ * calib_.lidar.T_imu_lidar).translation().cast<float>();
+    kept_.clear();
+    dropped_.clear();
+    visibility_.end_frame(origin, returns_W_.data(), returns_W_.size(), kept_, dropped_);
+    publish(kept_, dropped_);
+  }
+
+  void publish(const std::vector<map::ColoredPoint>& kept,
+               const std::vector<map::ColoredPoint>& dropped) {
+    for (const map::ColoredPoint& p : kept) emit(p);
+    for (const map::ColoredPoint& p : dropped) output_map_.forget(p.p);
+    result_.counts.map_seen_through += dropped.size();
+  }
+
+  void emit(const map::ColoredPoint& p) {
+    result_.new_map_points.push_back(p);
+    ++result_.counts.map_points;
+    if (p.camera_colored()) ++result_.counts.camera_colored;
   }
 
   /// Late fates of earlier scans: static ones join both maps, all rewrite labels.
@@ -390,7 +461,7 @@ class Pipeline {
       if (r.fate == dynamic::Fate::kStatic) {
         ++result_.counts.late_static;
         late_static_.push_back(r.p);
-        add_to_output_map(r.p, -1.0f);
+        add_to_output_map(r.p, -1.0f, true);
       } else if (r.fate == dynamic::Fate::kDynamic) {
         ++result_.counts.late_dynamic;
       } else {
@@ -399,18 +470,19 @@ class Pipeline {
     }
   }
 
-  void add_to_output_map(const Eigen::Vector3f& p, float intensity) {
+  /// `late`: a point decided late (it waited in the queue; it always waits here too).
+  void add_to_output_map(const Eigen::Vector3f& p, float intensity, bool late = false) {
     if (!output_map_.try_insert(p)) return;
     map::ColoredPoint cp;
     cp.p = p;
-    if (camera_ && camera_->color(p, cp.rgb)) {
+    if (camera_ && camera_->color(p, cp.rgb))
       cp.color_stamp_ns = camera_->image_stamp();
-      ++result_.counts.camera_colored;
-    } else {
+    else
       cp.rgb = gray_from_intensity(intensity);
-    }
-    result_.new_map_points.push_back(cp);
-    ++result_.counts.map_points;
+    if (waits(p, late))
+      visibility_.hold(cp, p);
+    else
+      emit(cp);
   }
 
   /// Without a camera the map is shaded by intensity, scaled by the first scan's 95th
@@ -455,6 +527,7 @@ class Pipeline {
   std::unique_ptr<CameraBranch<CameraModel>> camera_;
   dynamic::DynamicDetector<> detector_;
   map::ColoredMap output_map_;
+  map::VisibilityFilter<map::ColoredPoint> visibility_;
   lidar::RangeFilterSettings range_;
 
   std::optional<TimeNs> clock_origin_;
@@ -473,6 +546,9 @@ class Pipeline {
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
   std::vector<Eigen::Vector3f> static_W_, masked_W_;
+  std::vector<Eigen::Vector3f> returns_W_;
+  std::vector<map::ColoredPoint> kept_, dropped_;
+  search::VoxelHashMap<std::uint8_t> dynamic_cells_, near_dynamic_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
   bool map_built_this_frame_ = false;
   PipelineHealth run_health_;

@@ -5,6 +5,7 @@
 #include <dlivo/dynamic/settings.hpp>
 #include <dlivo/lio/estimator.hpp>
 #include <dlivo/map/colored_map.hpp>
+#include <dlivo/map/visibility_filter.hpp>
 #include <dlivo/pipeline/camera_branch.hpp>
 #include <dlivo/sensors/avia.hpp>
 #include <dlivo/sensors/generic.hpp>
@@ -38,6 +39,9 @@ struct PipelineSettings {
   lio::EstimatorSettings lio;
   dynamic::DetectorSettings detector;
   map::ColoredMapSettings output_map;
+  /// With the dynamic detector on, new output-map points wait and are dropped when later
+  /// scans see through them (a mover the detector missed); `enabled` false: no wait.
+  map::VisibilityFilterSettings visibility;
 };
 
 /// The defaults, with the overrides a sensor's traits struct states.

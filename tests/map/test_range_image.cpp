@@ -1,0 +1,77 @@
+// RangeImage: the direction cells of a scan and their nearest return; the fast atan2 against
+// the standard one.
+#include <doctest/doctest.h>
+#include <dlivo/map/range_image.hpp>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+using dlivo::map::RangeImage;
+
+TEST_CASE("fast_atan2 stays within 1e-4 rad of std::atan2 in every quadrant") {
+  double worst = 0.0;
+  for (int i = 0; i < 3600; ++i) {
+    const double a = -3.14159265358979 + 2.0 * 3.14159265358979 * i / 3600.0;
+    for (const double r : {1e-3, 1.0, 250.0}) {
+      const auto y = static_cast<float>(r * std::sin(a)), x = static_cast<float>(r * std::cos(a));
+      worst = std::max(
+          worst, std::abs(double(dlivo::map::detail::fast_atan2(y, x)) - double(std::atan2(y, x))));
+    }
+  }
+  CHECK(worst < 1e-4);
+  CHECK(dlivo::map::detail::fast_atan2(0.0f, 0.0f) == 0.0f);
+  CHECK(dlivo::map::detail::fast_atan2(1.0f, 0.0f) == doctest::Approx(1.5707963).epsilon(1e-6));
+  CHECK(dlivo::map::detail::fast_atan2(0.0f, -1.0f) == doctest::Approx(3.1415926).epsilon(1e-6));
+}
+
+TEST_CASE("each cell keeps its nearest return; empty cells and other directions give none") {
+  RangeImage image({0.5, 1.0});
+  const Eigen::Vector3f origin(1.0f, 2.0f, 0.5f);
+  // A wall 5 m ahead along +x and a nearer object in front of part of it.
+  std::vector<Eigen::Vector3f> returns;
+  for (int j = -50; j <= 50; ++j)
+    for (int k = -25; k <= 25; ++k)
+      returns.push_back(origin + Eigen::Vector3f(5.0f, 0.02f * j, 0.02f * k));
+  returns.push_back(origin + Eigen::Vector3f(2.0f, 0.0f, 0.0f));
+  image.build(origin, returns.data(), returns.size());
+  float range = 0.0f;
+  Eigen::Vector3f where = Eigen::Vector3f::Zero();
+  // Straight ahead the object (2 m) is the nearest return.
+  CHECK(image.nearest_return(origin + Eigen::Vector3f(3.0f, 0.0f, 0.0f), range, &where) ==
+        doctest::Approx(2.0f));
+  CHECK(range == doctest::Approx(3.0f));
+  CHECK((where - returns.back()).norm() < 1e-6f);
+  // Off to the side only the wall: the cell's nearest return is about 5 m away.
+  const Eigen::Vector3f side(2.5f, 0.3f, 0.2f);
+  const float r_wall = image.nearest_return(origin + side, range);
+  CHECK(r_wall == doctest::Approx(5.0f * side.norm() / side.x()).epsilon(0.01));
+  // Behind the sensor nothing was seen.
+  CHECK(image.nearest_return(origin + Eigen::Vector3f(-3.0f, 0.0f, 0.0f), range) == 0.0f);
+  CHECK(image.occupied_cells() > 10);
+}
+
+TEST_CASE("a new build forgets the previous scan; invalid returns are skipped") {
+  RangeImage image;
+  const Eigen::Vector3f origin = Eigen::Vector3f::Zero();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<Eigen::Vector3f> first{{4, 0, 0}, {nan, 0, 0}, {0, 0, 0}};
+  image.build(origin, first.data(), first.size());
+  float range = 0.0f;
+  CHECK(image.nearest_return({2, 0, 0}, range) == doctest::Approx(4.0f));
+  CHECK(image.occupied_cells() == 1);
+  std::vector<Eigen::Vector3f> second{{0, 4, 0}};
+  image.build(origin, second.data(), second.size());
+  CHECK(image.nearest_return({2, 0, 0}, range) == 0.0f);
+  CHECK(image.nearest_return({0, 1, 0}, range) == doctest::Approx(4.0f));
+  // A point on the vertical axis and at the poles has a cell too.
+  std::vector<Eigen::Vector3f> poles{{0, 0, 3}, {0, 0, -3}};
+  image.build(origin, poles.data(), poles.size());
+  CHECK(image.nearest_return({0, 0, 1}, range) == doctest::Approx(3.0f));
+  CHECK(image.nearest_return({0, 0, -1}, range) == doctest::Approx(3.0f));
+}
+
+TEST_CASE("range image settings are checked") {
+  CHECK_THROWS(RangeImage({0.0, 1.0}));
+  CHECK_THROWS(RangeImage({1.0, 95.0}));
+}
