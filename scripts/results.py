@@ -373,7 +373,8 @@ def filtering_experiment(runner, seconds, seeds):
     jobs = []
     for s in seqs:
         poses = os.path.join(s.path, "gt", "trajectory_imu.tum")
-        for variant, flags in (("td", ()), ("no_td", ("--no-td",))):
+        for variant, flags in (("td", ()), ("no_td", ("--no-td",)),
+                               ("no_vis", ("--no-visibility",))):
             jobs.append((s, variant, ("--poses", poses, *flags)))
     results = runner.parallel(lambda j: run_and_eval(runner, j[0], j[1], j[2]), jobs)
     rows = {}
@@ -422,15 +423,18 @@ def filtering_section(runner, rows, cmds, seconds):
         "lower is better); precision / recall / F1 of the per-point dynamic labels against "
         "`gt/labels/`. The paper's reference map comes from a static recording processed by "
         "FAST-LIVO2; ours is the generator's exact static cloud "
-        "(`gt/static_points.pcd`)." % seconds)
+        "(`gt/static_points.pcd`). The map of both columns has been through the output map's "
+        "visibility filter (points near movers wait 2 s and are dropped when later scans see "
+        "through them); the RNR column without it is `--no-visibility` (TD on)." % seconds)
     out.append("")
     out.append("| sequence | seed | w/o TD SRR [%] | w/o TD RNR [%] | w/o TD F1 | "
-               "SRR [%] | RNR [%] | precision | recall | F1 | paper w/o TD SRR / RNR | "
-               "paper SRR / RNR |")
-    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+               "SRR [%] | RNR [%] | precision | recall | F1 | w/o visibility SRR / RNR [%] | "
+               "paper w/o TD SRR / RNR | paper SRR / RNR |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         scene = row["seq"].name.split("_fixed")[0]
         r_td, r_no = row["runs"]["td"]["eval"], row["runs"]["no_td"]["eval"]
+        r_nv = row["runs"]["no_vis"]["eval"]
         paper = PAPER_FILTERING[scene]
         cells = (
             scene.replace("_", " "), row["seq"].seed,
@@ -438,9 +442,11 @@ def filtering_section(runner, rows, cmds, seconds):
             fmt(r_no["labels"]["f1"], 3),
             fmt(pct(r_td["map"]["srr"])), fmt(pct(r_td["map"]["rnr"])),
             fmt(r_td["labels"]["precision"], 3), fmt(r_td["labels"]["recall"], 3),
-            fmt(r_td["labels"]["f1"], 3), *paper["no_td"], *paper["td"])
-        out.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %.2f / %.2f | %.2f / %.2f |"
-                   % cells)
+            fmt(r_td["labels"]["f1"], 3),
+            "%s / %s" % (fmt(pct(r_nv["map"]["srr"])), fmt(pct(r_nv["map"]["rnr"]))),
+            *paper["no_td"], *paper["td"])
+        out.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.2f / %.2f | "
+                   "%.2f / %.2f |" % cells)
     out += ["", "Commands (`$WORK` is the scratch folder):", "", commands_block(runner, cmds), ""]
     return out
 
