@@ -85,14 +85,6 @@ class Summary {
     f << json_.dump(2) << '\n';
   }
 
-  void add_counts(const dlivo::pipeline::FrameCounts& c) {
-    dynamic_ += c.late_dynamic;
-    late_static_ += c.late_static;
-    discarded_ += c.discarded;
-    camera_colored_ += c.camera_colored;
-    seen_through_ += c.map_seen_through;
-  }
-
   void print(std::ostream& os) const {
     const auto& j = json_;
     os << "dlivo_run summary\n";
@@ -136,6 +128,14 @@ class Summary {
   void warn(const std::string& w) { warnings_.push_back(w); }
 
  private:
+  void add_counts(const dlivo::pipeline::FrameCounts& c) {
+    dynamic_ += c.late_dynamic;
+    late_static_ += c.late_static;
+    discarded_ += c.discarded;
+    camera_colored_ += c.camera_colored;
+    seen_through_ += c.map_seen_through;
+  }
+
   std::filesystem::path input_, out_;
   dlivo::pipeline::PipelineSettings settings_;
   bool known_poses_;
@@ -190,6 +190,10 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"camera_gaps", health.camera_gaps},
       {"longest_camera_gap_s", health.longest_camera_gap},
       {"peak_rss_mib", peak_rss_mib_},
+      // The output map's voxel keys: the one structure that grows with the mapped surface.
+      {"output_map_index_mib",
+       static_cast<double>(pipeline.output_map().memory_bytes()) / 1048576.0},
+      {"output_map_voxels_in_memory", pipeline.output_map().voxels_in_memory()},
   };
   json_ = {
       {"dlivo_version", dlivo::kVersion},

@@ -10419,8 +10419,137 @@ void EstimatorT<State_>::insert_update_points() {
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <unordered_set>
 
+// ---- begin dlivo/map/detail/packed_voxel_set.hpp ----
+// PackedVoxelSet: a set of voxel keys in 8 bytes each (21 bits per axis, wrapping), open
+// addressing with linear probing. The output map keeps one key per 2 cm voxel it ever wrote,
+// millions on a long run: a node-based std::unordered_set spends about 48 bytes on each,
+// this table 11-23 (load 0.35-0.7).
+//
+// Keys wrap every 2^21 voxels per axis (42 km at 2 cm): two voxels that far apart share a
+// slot. The output map forgets voxels beyond its forget radius (100 m), so both are never
+// held at once unless the sensor travels 42 km between two sweeps.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+
+namespace dlivo::map::detail {
+
+class PackedVoxelSet {
+ public:
+  static constexpr int kBits = 21;
+  static constexpr std::uint32_t kMask = (1u << kBits) - 1;
+
+  static std::uint64_t pack(const VoxelKey& k) {
+    return (std::uint64_t{static_cast<std::uint32_t>(k.x) & kMask} << (2 * kBits)) |
+           (std::uint64_t{static_cast<std::uint32_t>(k.y) & kMask} << kBits) |
+           std::uint64_t{static_cast<std::uint32_t>(k.z) & kMask};
+  }
+  /// Signed difference of a wrapped coordinate from a reference one, in (-2^20, 2^20].
+  static std::int32_t wrapped_offset(std::uint32_t coordinate, std::int32_t reference) {
+    const std::uint32_t d = (coordinate - static_cast<std::uint32_t>(reference)) & kMask;
+    return d > (kMask >> 1) ? static_cast<std::int32_t>(d) - static_cast<std::int32_t>(kMask + 1)
+                            : static_cast<std::int32_t>(d);
+  }
+
+  /// True when k was absent (and is now in the set).
+  bool insert(const VoxelKey& k) {
+    if (10 * (size_ + 1) > 7 * slots_.size()) rehash(2 * slots_.size());
+    const std::uint64_t key = pack(k);
+    std::size_t i = home(key);
+    while (slots_[i] != kEmpty) {
+      if (slots_[i] == key) return false;
+      i = (i + 1) & (slots_.size() - 1);
+    }
+    slots_[i] = key;
+    ++size_;
+    return true;
+  }
+
+  bool contains(const VoxelKey& k) const { return slots_[locate(pack(k))] != kEmpty; }
+
+  /// Removes k; backward-shift deletion keeps probe runs unbroken without tombstones.
+  bool erase(const VoxelKey& k) {
+    std::size_t hole = locate(pack(k));
+    if (slots_[hole] == kEmpty) return false;
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t j = (hole + 1) & mask; slots_[j] != kEmpty; j = (j + 1) & mask) {
+      const std::size_t h = home(slots_[j]);
+      // Slot j may move into the hole only if its home does not lie cyclically in (hole, j].
+      const bool stays = hole <= j ? (hole < h && h <= j) : (hole < h || h <= j);
+      if (!stays) {
+        slots_[hole] = slots_[j];
+        hole = j;
+      }
+    }
+    slots_[hole] = kEmpty;
+    --size_;
+    return true;
+  }
+
+  /// Keeps the keys for which keep(dx, dy, dz) is true, where (dx, dy, dz) is the key's
+  /// offset from `reference` in voxels; rebuilt at the size the kept keys need.
+  template <typename Keep>
+  void retain(const VoxelKey& reference, Keep&& keep) {
+    std::vector<std::uint64_t> old;
+    old.swap(slots_);
+    std::size_t kept = 0;
+    for (std::uint64_t& key : old) {
+      if (key == kEmpty) continue;
+      const auto x = static_cast<std::uint32_t>(key >> (2 * kBits)) & kMask;
+      const auto y = static_cast<std::uint32_t>(key >> kBits) & kMask;
+      const auto z = static_cast<std::uint32_t>(key) & kMask;
+      if (keep(wrapped_offset(x, reference.x), wrapped_offset(y, reference.y),
+               wrapped_offset(z, reference.z)))
+        old[kept++] = key;  // compacted in place: kept <= the slot being read
+    }
+    std::size_t capacity = 16;
+    while (10 * kept > 7 * capacity) capacity *= 2;
+    slots_.assign(capacity, kEmpty);
+    size_ = 0;
+    for (std::size_t i = 0; i < kept; ++i) place(old[i]);
+  }
+
+  std::size_t size() const { return size_; }
+  std::size_t memory_bytes() const { return slots_.capacity() * sizeof(std::uint64_t); }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  ///< never a packed key (63 bits)
+
+  std::size_t home(std::uint64_t key) const {
+    // A multiply-xorshift mix: neighbouring voxels land far apart.
+    key ^= key >> 31;
+    key *= 0x9e3779b97f4a7c15ull;
+    key ^= key >> 29;
+    return static_cast<std::size_t>(key) & (slots_.size() - 1);
+  }
+  std::size_t locate(std::uint64_t key) const {
+    std::size_t i = home(key);
+    while (slots_[i] != kEmpty && slots_[i] != key) i = (i + 1) & (slots_.size() - 1);
+    return i;
+  }
+  void place(std::uint64_t key) {
+    std::size_t i = home(key);
+    while (slots_[i] != kEmpty) i = (i + 1) & (slots_.size() - 1);
+    slots_[i] = key;
+    ++size_;
+  }
+  void rehash(std::size_t capacity) {
+    std::vector<std::uint64_t> old(capacity, kEmpty);
+    old.swap(slots_);
+    size_ = 0;
+    for (const std::uint64_t key : old)
+      if (key != kEmpty) place(key);
+  }
+
+  std::vector<std::uint64_t> slots_ = std::vector<std::uint64_t>(16, kEmpty);
+  std::size_t size_ = 0;
+};
+
+}  // namespace dlivo::map::detail
+// ---- end dlivo/map/detail/packed_voxel_set.hpp ----
 
 namespace dlivo::map {
 
@@ -10439,8 +10568,10 @@ struct ColoredPoint {
   bool camera_colored() const { return color_stamp_ns != 0; }
 };
 
-/// Decides which static points enter the output map: the first point of each voxel. A revisit
-/// after forgetting may add a second point to a voxel, which is harmless for a map on disk.
+/// Decides which static points enter the output map: the first point of each voxel. It keeps
+/// only the voxels' keys (8 bytes each, detail/packed_voxel_set.hpp); the points themselves are
+/// written out. A revisit after forgetting may add a second point to a voxel, which is harmless
+/// for a map on disk.
 class ColoredMap {
  public:
   explicit ColoredMap(const ColoredMapSettings& settings = {})
@@ -10450,7 +10581,7 @@ class ColoredMap {
 
   /// True when `p` opens a new voxel (the caller then writes the point out).
   bool try_insert(const Eigen::Vector3f& p) {
-    const bool inserted = occupied_.insert(voxel_key(p, inv_voxel_)).second;
+    const bool inserted = occupied_.insert(voxel_key(p, inv_voxel_));
     if (inserted && ++since_sweep_ >= settings_.sweep_every) due_sweep_ = true;
     return inserted;
   }
@@ -10465,20 +10596,21 @@ class ColoredMap {
     since_sweep_ = 0;
     const double r_vox = settings_.forget_radius * inv_voxel_;
     const double r2 = r_vox * r_vox;
-    const Eigen::Vector3d c = sensor.cast<double>() * inv_voxel_;
-    for (auto it = occupied_.begin(); it != occupied_.end();) {
-      const Eigen::Vector3d k(it->x, it->y, it->z);
-      it = (k - c).squaredNorm() > r2 ? occupied_.erase(it) : std::next(it);
-    }
+    occupied_.retain(voxel_key(sensor, inv_voxel_),
+                     [r2](std::int32_t dx, std::int32_t dy, std::int32_t dz) {
+                       const double x = dx, y = dy, z = dz;
+                       return x * x + y * y + z * z <= r2;
+                     });
   }
 
   std::size_t voxels_in_memory() const { return occupied_.size(); }
+  std::size_t memory_bytes() const { return occupied_.memory_bytes(); }
   const ColoredMapSettings& settings() const { return settings_; }
 
  private:
   ColoredMapSettings settings_;
   double inv_voxel_;
-  std::unordered_set<VoxelKey, VoxelKeyHash> occupied_;
+  detail::PackedVoxelSet occupied_;
   std::size_t since_sweep_ = 0;
   bool due_sweep_ = false;
 };
@@ -13560,6 +13692,8 @@ class Pipeline {
   /// The camera branch (VIO, visual map, colouring); null without a camera.
   const CameraBranch<CameraModel>* camera_branch() const { return camera_.get(); }
   const dynamic::DynamicDetector<>& detector() const { return detector_; }
+  /// Which voxels the output map holds (points reach the caller through new_map_points).
+  const map::ColoredMap& output_map() const { return output_map_; }
 
  private:
   /// Where each valid point of a recent scan came from, to map late fates to input indices.

@@ -6,11 +6,11 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <unordered_set>
 
 #include <dlivo/core/ensure.hpp>
 #include <dlivo/core/time.hpp>
 #include <dlivo/core/voxel_key.hpp>
+#include <dlivo/map/detail/packed_voxel_set.hpp>
 
 namespace dlivo::map {
 
@@ -29,8 +29,10 @@ struct ColoredPoint {
   bool camera_colored() const { return color_stamp_ns != 0; }
 };
 
-/// Decides which static points enter the output map: the first point of each voxel. A revisit
-/// after forgetting may add a second point to a voxel, which is harmless for a map on disk.
+/// Decides which static points enter the output map: the first point of each voxel. It keeps
+/// only the voxels' keys (8 bytes each, detail/packed_voxel_set.hpp); the points themselves are
+/// written out. A revisit after forgetting may add a second point to a voxel, which is harmless
+/// for a map on disk.
 class ColoredMap {
  public:
   explicit ColoredMap(const ColoredMapSettings& settings = {})
@@ -40,7 +42,7 @@ class ColoredMap {
 
   /// True when `p` opens a new voxel (the caller then writes the point out).
   bool try_insert(const Eigen::Vector3f& p) {
-    const bool inserted = occupied_.insert(voxel_key(p, inv_voxel_)).second;
+    const bool inserted = occupied_.insert(voxel_key(p, inv_voxel_));
     if (inserted && ++since_sweep_ >= settings_.sweep_every) due_sweep_ = true;
     return inserted;
   }
@@ -55,20 +57,21 @@ class ColoredMap {
     since_sweep_ = 0;
     const double r_vox = settings_.forget_radius * inv_voxel_;
     const double r2 = r_vox * r_vox;
-    const Eigen::Vector3d c = sensor.cast<double>() * inv_voxel_;
-    for (auto it = occupied_.begin(); it != occupied_.end();) {
-      const Eigen::Vector3d k(it->x, it->y, it->z);
-      it = (k - c).squaredNorm() > r2 ? occupied_.erase(it) : std::next(it);
-    }
+    occupied_.retain(voxel_key(sensor, inv_voxel_),
+                     [r2](std::int32_t dx, std::int32_t dy, std::int32_t dz) {
+                       const double x = dx, y = dy, z = dz;
+                       return x * x + y * y + z * z <= r2;
+                     });
   }
 
   std::size_t voxels_in_memory() const { return occupied_.size(); }
+  std::size_t memory_bytes() const { return occupied_.memory_bytes(); }
   const ColoredMapSettings& settings() const { return settings_; }
 
  private:
   ColoredMapSettings settings_;
   double inv_voxel_;
-  std::unordered_set<VoxelKey, VoxelKeyHash> occupied_;
+  detail::PackedVoxelSet occupied_;
   std::size_t since_sweep_ = 0;
   bool due_sweep_ = false;
 };

@@ -150,6 +150,8 @@ class Pipeline {
   /// The camera branch (VIO, visual map, colouring); null without a camera.
   const CameraBranch<CameraModel>* camera_branch() const { return camera_.get(); }
   const dynamic::DynamicDetector<>& detector() const { return detector_; }
+  /// Which voxels the output map holds (points reach the caller through new_map_points).
+  const map::ColoredMap& output_map() const { return output_map_; }
 
  private:
   /// Where each valid point of a recent scan came from, to map late fates to input indices.

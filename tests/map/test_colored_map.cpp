@@ -1,0 +1,77 @@
+// The output map's voxel bookkeeping: the packed key set against std::set (insert, erase,
+// contains, retain), its wrapping, and ColoredMap's first-point-per-voxel rule and forgetting.
+#include <doctest/doctest.h>
+#include <dlivo/map/colored_map.hpp>
+
+#include <random>
+#include <set>
+#include <tuple>
+
+using dlivo::VoxelKey;
+using dlivo::map::detail::PackedVoxelSet;
+
+namespace {
+std::tuple<int, int, int> as_tuple(const VoxelKey& k) {
+  return {k.x, k.y, k.z};
+}
+}  // namespace
+
+TEST_CASE("the packed voxel set behaves as a std::set of keys under random inserts and erases") {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> coord(-60, 60);
+  PackedVoxelSet set;
+  std::set<std::tuple<int, int, int>> reference;
+  for (int step = 0; step < 200000; ++step) {
+    const VoxelKey k{coord(rng), coord(rng), coord(rng) / 4};
+    const int op = static_cast<int>(rng() % 4);
+    if (op < 2) {
+      CHECK(set.insert(k) == reference.insert(as_tuple(k)).second);
+    } else if (op == 2) {
+      CHECK(set.erase(k) == (reference.erase(as_tuple(k)) == 1));
+    } else {
+      CHECK(set.contains(k) == (reference.count(as_tuple(k)) == 1));
+    }
+  }
+  CHECK(set.size() == reference.size());
+  for (const auto& [x, y, z] : reference) CHECK(set.contains({x, y, z}));
+}
+
+TEST_CASE("retain keeps the keys near a reference, also across the wrap") {
+  PackedVoxelSet set;
+  const std::int32_t far = (1 << 20) - 3;  // near the wrap of 21-bit coordinates
+  for (int i = -5; i <= 5; ++i) {
+    set.insert({far + i, 0, 0});  // straddles +2^20 / -2^20
+    set.insert({i, i, -i});
+  }
+  REQUIRE(set.size() == 22);
+  set.retain({far, 0, 0}, [](std::int64_t dx, std::int64_t dy, std::int64_t dz) {
+    return dx * dx + dy * dy + dz * dz <= 9;  // offsets reach 2^20: square them in 64 bits
+  });
+  CHECK(set.size() == 7);
+  for (int i = -3; i <= 3; ++i) CHECK(set.contains({far + i, 0, 0}));
+  CHECK_FALSE(set.contains({0, 0, 0}));
+  // Keys 2^21 voxels apart share a slot (documented aliasing).
+  CHECK_FALSE(set.insert({far - (1 << 21), 0, 0}));
+  CHECK(PackedVoxelSet::wrapped_offset(PackedVoxelSet::kMask, 0) == -1);
+  CHECK(PackedVoxelSet::wrapped_offset(5, -3) == 8);
+}
+
+TEST_CASE(
+    "the coloured map takes the first point of a voxel, frees it on forget, forgets far voxels") {
+  dlivo::map::ColoredMapSettings s;
+  s.voxel_size = 0.1;
+  s.forget_radius = 5.0;
+  s.sweep_every = 3;
+  dlivo::map::ColoredMap map(s);
+  CHECK(map.try_insert({0.01f, 0.01f, 0.01f}));
+  CHECK_FALSE(map.try_insert({0.05f, 0.02f, 0.09f}));  // same voxel
+  map.forget({0.05f, 0.05f, 0.05f});
+  CHECK(map.try_insert({0.05f, 0.02f, 0.09f}));
+  CHECK(map.try_insert({3.0f, 0.0f, 0.0f}));
+  CHECK(map.try_insert({9.0f, 0.0f, 0.0f}));  // third insertion: a sweep is due
+  map.maintain({0.0f, 0.0f, 0.0f});           // 9 m away: forgotten
+  CHECK(map.voxels_in_memory() == 2);
+  CHECK(map.try_insert({9.0f, 0.0f, 0.0f}));
+  CHECK_FALSE(map.try_insert({3.01f, 0.0f, 0.0f}));
+  CHECK(map.memory_bytes() >= 8 * map.voxels_in_memory());
+}
