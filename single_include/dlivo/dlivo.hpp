@@ -973,6 +973,21 @@ class PointGrid {
         }
   }
 
+  /// Whether pred(cell id) holds for some non-empty cell that the box q +- radius touches
+  /// (every cell for_each_in_radius would visit); stops at the first that does.
+  template <typename Pred>
+  bool any_cell_in_box(const Eigen::Vector3f& q, float radius, Pred&& pred) const {
+    const VoxelKey lo = voxel_of(q.x() - radius, q.y() - radius, q.z() - radius, inv_);
+    const VoxelKey hi = voxel_of(q.x() + radius, q.y() + radius, q.z() + radius, inv_);
+    for (std::int32_t z = lo.z; z <= hi.z; ++z)
+      for (std::int32_t y = lo.y; y <= hi.y; ++y)
+        for (std::int32_t x = lo.x; x <= hi.x; ++x) {
+          const std::int32_t c = find_cell({x, y, z});
+          if (c >= 0 && pred(static_cast<std::size_t>(c))) return true;
+        }
+    return false;
+  }
+
   /// Reserve for `points` points in `cells` cells.
   void reserve(std::size_t points, std::size_t cells) {
     index_.reserve(cells);
@@ -1014,12 +1029,22 @@ struct DbscanScratch {
   std::vector<std::uint32_t> neighbours;
 };
 
+/// Hooks that let a search skip work which cannot change the labels: `closed(j)` is called
+/// when item j joins a cluster (it can never change again); a cluster's point p is expanded
+/// only if `may_grow(p)`, which may answer false when no item within eps of p is still
+/// unvisited or noise (expanding p could then label nothing). These defaults skip nothing.
+struct NoDbscanHooks {
+  void closed(std::uint32_t) const {}
+  bool may_grow(std::uint32_t) const { return true; }
+};
+
 /// Cluster n items. `for_each_neighbour(i, f)` must call f(j) for every item j within eps of
 /// item i, i itself included. Writes labels[i] = cluster id (0, 1, ...) or kDbscanNoise and
 /// returns the number of clusters.
-template <typename NeighbourSearch>
+template <typename NeighbourSearch, typename Hooks = NoDbscanHooks>
 std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min_points,
-                    std::vector<std::int32_t>& labels, DbscanScratch& scratch) {
+                    std::vector<std::int32_t>& labels, DbscanScratch& scratch,
+                    Hooks&& hooks = Hooks{}) {
   DLIVO_ENSURE(min_points >= 1, "dbscan: min_points must be at least 1");
   constexpr std::int32_t kUnvisited = -2;
   labels.assign(n, kUnvisited);
@@ -1037,34 +1062,32 @@ std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min
     }
     const std::int32_t id = clusters++;
     labels[seed] = id;
+    hooks.closed(static_cast<std::uint32_t>(seed));
     scratch.frontier.clear();
-    for (std::uint32_t j : scratch.neighbours) {
-      if (labels[j] == kUnvisited) {
-        labels[j] = id;
-        scratch.frontier.push_back(j);
-      } else if (labels[j] == kDbscanNoise) {
-        labels[j] = id;  // border point; noise points were already found not to be cores
-      }
-    }
+    // A neighbour joins: unvisited ones are expanded in turn; noise points were already found
+    // not to be cores and become border points.
+    auto join = [&](std::uint32_t j) {
+      if (labels[j] != kUnvisited && labels[j] != kDbscanNoise) return;
+      if (labels[j] == kUnvisited) scratch.frontier.push_back(j);
+      labels[j] = id;
+      hooks.closed(j);
+    };
+    for (std::uint32_t j : scratch.neighbours) join(j);
     // Expand: every core point's neighbours join the cluster.
     for (std::size_t f = 0; f < scratch.frontier.size(); ++f) {
       const std::uint32_t p = scratch.frontier[f];
+      if (!hooks.may_grow(p)) continue;
       neighbours_of(p);
       if (static_cast<int>(scratch.neighbours.size()) < min_points) continue;  // border
-      for (std::uint32_t j : scratch.neighbours) {
-        if (labels[j] == kUnvisited) {
-          labels[j] = id;
-          scratch.frontier.push_back(j);
-        } else if (labels[j] == kDbscanNoise) {
-          labels[j] = id;
-        }
-      }
+      for (std::uint32_t j : scratch.neighbours) join(j);
     }
   }
   return clusters;
 }
 
-/// DBSCAN over 3D points with a PointGrid (cell = eps) as the neighbourhood search.
+/// DBSCAN over 3D points with a PointGrid (cell = eps) as the neighbourhood search. Inside a
+/// dense cluster most points have no neighbour left to label; each grid cell counts its points
+/// not yet in a cluster, and a point whose surrounding cells count none is not searched.
 class PointDbscan {
  public:
   std::int32_t run(const Eigen::Vector3f* points, std::size_t n, const DbscanSettings& s,
@@ -1072,17 +1095,35 @@ class PointDbscan {
     DLIVO_ENSURE(s.eps > 0.0, "dbscan: eps must be positive");
     const auto eps = static_cast<float>(s.eps);
     grid_.build(points, n, eps);
+    open_.resize(grid_.num_cells());
+    for (std::size_t c = 0; c < open_.size(); ++c)
+      open_[c] = static_cast<std::uint32_t>(grid_.cell_size_of(c));
+    Hooks hooks{*this, points, eps};
     return dbscan(
         n,
         [&](std::uint32_t i, auto&& f) {
           grid_.for_each_in_radius(points[i], eps, [&](std::uint32_t j, float) { f(j); });
         },
-        s.min_points, labels, scratch_);
+        s.min_points, labels, scratch_, hooks);
   }
 
  private:
+  struct Hooks {
+    PointDbscan& self;
+    const Eigen::Vector3f* points;
+    float eps;
+    void closed(std::uint32_t j) const {
+      --self.open_[static_cast<std::size_t>(self.grid_.cell_of(j))];
+    }
+    bool may_grow(std::uint32_t p) const {
+      return self.grid_.any_cell_in_box(points[p], eps,
+                                        [&](std::size_t c) { return self.open_[c] > 0; });
+    }
+  };
+
   search::PointGrid grid_;
   DbscanScratch scratch_;
+  std::vector<std::uint32_t> open_;  ///< points of each cell not yet in a cluster
 };
 
 }  // namespace dlivo::dynamic
@@ -1126,6 +1167,7 @@ class SpatialConsistencyCheck {
     on_structure_.reserve(points);
     dynamic_.reserve(points);
     cluster_of_.reserve(points);
+    open_.reserve(points);
   }
 
   /// Run on one scan. `scan_grid` indexes the scan's valid points; `seeds` are indices of the
@@ -1206,14 +1248,20 @@ class SpatialConsistencyCheck {
     if (s.grow_radius > 0.0) {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
+      count_open(scan_grid, eligible);
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue
+        const Eigen::Vector3f& q = points[dynamic_[f]];
+        // Inside a dense mover every point around is visited already: skip the search.
+        if (!scan_grid.any_cell_in_box(q, gr, [&](std::size_t c) { return open_[c] > 0; }))
+          continue;
         const auto id = static_cast<std::size_t>(cluster_of_[f]);
         const Eigen::Vector3f lo = box_lo_[id] - margin, hi = box_hi_[id] + margin;
-        scan_grid.for_each_in_radius(points[dynamic_[f]], gr, [&](std::uint32_t j, float) {
+        scan_grid.for_each_in_radius(q, gr, [&](std::uint32_t j, float) {
           if (candidate_of_[j] != 0 || (eligible != nullptr && eligible[j] == 0)) return;
           const Eigen::Vector3f& p = points[j];
           if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return;
           candidate_of_[j] = 1;  // visited either way
+          --open_[static_cast<std::size_t>(scan_grid.cell_of(j))];
           if (on_structure(p)) return;
           dynamic_.push_back(j);
           cluster_of_.push_back(static_cast<std::int32_t>(id));
@@ -1230,8 +1278,17 @@ class SpatialConsistencyCheck {
   const ConsistencyStats& stats() const { return stats_; }
 
  private:
+  /// open_[c] = points of scan cell c the growth may still visit (eligible, not yet visited).
+  void count_open(const search::PointGrid& grid, const std::uint8_t* eligible) {
+    open_.assign(grid.num_cells(), 0);
+    for (std::size_t c = 0; c < grid.num_cells(); ++c)
+      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
+        open_[c] += candidate_of_[*m] == 0 && (eligible == nullptr || eligible[*m] != 0);
+  }
+
   PointDbscan dbscan_;
   std::vector<std::uint8_t> candidate_of_;
+  std::vector<std::uint32_t> open_;
   std::vector<std::uint32_t> candidates_;
   std::vector<Eigen::Vector3f> positions_;
   std::vector<std::int32_t> labels_;
@@ -12889,6 +12946,7 @@ class KnownPoses {
 // is real structure, is kept; a mover that stands still for the whole wait is kept too.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -13021,9 +13079,10 @@ namespace dlivo::map {
 
 struct VisibilityFilterSettings {
   bool enabled = true;
-  /// Only points near this frame's dynamic points wait (where a missed part of a mover can
-  /// be): within one cell of this size around a cell holding one [m]; 0: every point waits.
-  double near_dynamic_cell = 1.0;
+  /// 0: every new point waits (a mover the detector missed for a whole frame leaves points
+  /// far from any dynamic label). > 0: only points within one cell of this size around a
+  /// cell holding one of this frame's dynamic points wait, the others enter at once [m].
+  double near_dynamic_cell = 0.0;
   bool near_pending = false;  ///< points near undecided points wait too
   /// Frames a new point waits, tested against each later scan [frames]; at 10 Hz, 2 s (a
   /// mover seen from behind, or crossing slowly, can cover its old place for a second).
@@ -13081,6 +13140,7 @@ class VisibilityFilter {
   void clear() {
     entries_.clear();
     head_ = 0;
+    decided_ = 0;
     frame_ = 0;
   }
 
@@ -13109,7 +13169,7 @@ class VisibilityFilter {
            frame_ - entries_[head_].frame > static_cast<std::uint32_t>(settings_.hold_frames))
       release(entries_[head_++], kept, dropped, stats);
     compact();
-    stats.held = entries_.size() - head_;
+    stats.held = held();
     return stats;
   }
 
@@ -13121,7 +13181,10 @@ class VisibilityFilter {
     return stats;
   }
 
-  std::size_t held() const { return entries_.size() - head_; }
+  /// Points still waiting for a decision.
+  std::size_t held() const { return entries_.size() - decided_; }
+  /// Entries in the buffer, decided ones not yet compacted away included (memory checks).
+  std::size_t buffered() const { return entries_.size(); }
   const RangeImage& range_image() const { return image_; }
 
  private:
@@ -13156,27 +13219,33 @@ class VisibilityFilter {
   }
 
   void release(Entry& e, std::vector<Item>& kept, std::vector<Item>& dropped,
-               VisibilityFrameStats& stats) const {
+               VisibilityFrameStats& stats) {
     if (e.decided) return;
     e.decided = true;
+    ++decided_;
     const bool seen_through = e.through >= settings_.min_seen_through && e.through > e.seen;
     (seen_through ? dropped : kept).push_back(e.item);
     ++(seen_through ? stats.dropped : stats.released);
   }
 
-  /// Moves the waiting entries to the front once the released ones fill half the buffer, so
-  /// the buffer's size stays bounded by the points of hold_frames + 1 frames (no reallocation
-  /// once it has grown to that).
+  /// Removes the decided entries once they fill half the buffer, keeping the waiting ones in
+  /// frame order: the buffer stays within twice the points still waiting (structure leaves
+  /// after early_accept frames, so that is far fewer than hold_frames frames of new points),
+  /// and no reallocation once it has grown to that.
   void compact() {
-    if (head_ == 0 || 2 * head_ < entries_.size()) return;
-    entries_.erase(entries_.begin(), entries_.begin() + static_cast<std::ptrdiff_t>(head_));
+    if (decided_ == 0 || 2 * decided_ < entries_.size()) return;
+    entries_.erase(
+        std::remove_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.decided; }),
+        entries_.end());
     head_ = 0;
+    decided_ = 0;
   }
 
   Settings settings_;
   RangeImage image_;
   std::vector<Entry> entries_;
-  std::size_t head_ = 0;
+  std::size_t head_ = 0;     ///< entries before it are decided and past their wait
+  std::size_t decided_ = 0;  ///< decided entries in the buffer (all before head_, some after)
   std::uint32_t frame_ = 0;
 };
 
@@ -13493,8 +13562,10 @@ struct Mid360 {
   static constexpr int kPointsPerScan = 20000;  ///< 200k points/s at 10 Hz
   static constexpr double kDownsampleVoxel = 0.3;
   /// Sparse returns (about a third of an OS1-32's per degree squared): the K neighbours of a
-  /// query spread wider, and larger search voxels visit fewer empty cells for them [m].
-  static constexpr double kShortTermVoxel = 0.3;
+  /// query spread wider (most far queries find too few within the threshold and search all
+  /// of it), and larger search voxels visit fewer cells for them. Speed only; the search is
+  /// exact. 0.3 -> 0.8 halved the dynamic stage on the street drive [m].
+  static constexpr double kShortTermVoxel = 0.8;
 };
 
 }  // namespace dlivo::sensors

@@ -129,6 +129,32 @@ TEST_CASE("flush decides every waiting point; the buffer stays bounded") {
   CHECK(f.held() == 0);
 }
 
+TEST_CASE("points released early leave the buffer before their wait would end") {
+  Filter f;
+  const int hold = f.settings().hold_frames;
+  const int early = f.settings().early_accept;
+  const std::vector<Eigen::Vector3f> w = wall(5.0f);
+  std::vector<int> kept, dropped;
+  std::size_t most_buffered = 0, most_held = 0;
+  for (int frame = 0; frame < 5 * hold; ++frame) {
+    // Points on the wall itself: every later scan sees them, none sees through.
+    for (int i = 0; i < 100; ++i) f.hold(frame * 100 + i, w[static_cast<std::size_t>(i)]);
+    f.end_frame(Eigen::Vector3f::Zero(), w.data(), w.size(), kept, dropped);
+    most_buffered = std::max(most_buffered, f.buffered());
+    most_held = std::max(most_held, f.held());
+  }
+  CHECK(dropped.empty());
+  // After a frame, the points of the last `early` frames wait for their remaining votes.
+  CHECK(most_held == static_cast<std::size_t>(100 * early));
+  // Decided entries are compacted away once they fill half the buffer.
+  CHECK(most_buffered <= 2 * most_held + 100);
+  CHECK(most_buffered < static_cast<std::size_t>(100 * hold));
+  f.flush(kept, dropped);
+  CHECK(kept.size() == static_cast<std::size_t>(100 * 5 * hold));
+  CHECK(f.held() == 0);
+  CHECK(f.buffered() == 0);
+}
+
 TEST_CASE("visibility filter settings are checked") {
   dlivo::map::VisibilityFilterSettings s;
   s.hold_frames = 0;

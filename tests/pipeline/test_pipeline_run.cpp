@@ -134,6 +134,6 @@ TEST_CASE("sensor traits set the detector's defaults") {
   CHECK_FALSE(mid.detector.st_normal.repeating_pattern);
   CHECK_FALSE(avia.detector.st_normal.repeating_pattern);
   CHECK(os1.detector.short_term.voxel_size == doctest::Approx(0.16));
-  CHECK(mid.detector.short_term.voxel_size == doctest::Approx(0.3));
+  CHECK(mid.detector.short_term.voxel_size == doctest::Approx(0.8));
   CHECK(os1.lio_uses_pending);
 }

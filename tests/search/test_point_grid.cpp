@@ -40,3 +40,35 @@ TEST_CASE("point grid cells partition the unmasked points and radius search is e
     }
   }
 }
+
+TEST_CASE("any_cell_in_box asks about exactly the cells a radius search visits") {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  std::vector<Eigen::Vector3f> pts(400);
+  for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
+  dlivo::search::PointGrid grid;
+  grid.build(pts.data(), pts.size(), 0.3f);
+  for (int q = 0; q < 200; ++q) {
+    const Eigen::Vector3f c(u(rng), u(rng), u(rng));
+    const float r = 0.05f + 0.004f * static_cast<float>(q);
+    // The cells of the points within r: a radius search finds them, so they must be asked.
+    std::vector<std::size_t> needed;
+    grid.for_each_in_radius(c, r, [&](std::uint32_t i, float) {
+      needed.push_back(static_cast<std::size_t>(grid.cell_of(i)));
+    });
+    std::vector<std::size_t> asked;
+    const bool any = grid.any_cell_in_box(c, r, [&](std::size_t cell) {
+      asked.push_back(cell);
+      return false;
+    });
+    CHECK_FALSE(any);
+    for (const std::size_t cell : needed)
+      CHECK(std::find(asked.begin(), asked.end(), cell) != asked.end());
+    // Stops at the first cell the predicate accepts.
+    if (!asked.empty()) {
+      int calls = 0;
+      CHECK(grid.any_cell_in_box(c, r, [&](std::size_t) { return ++calls > 0; }));
+      CHECK(calls == 1);
+    }
+  }
+}

@@ -67,6 +67,7 @@ class SpatialConsistencyCheck {
     on_structure_.reserve(points);
     dynamic_.reserve(points);
     cluster_of_.reserve(points);
+    open_.reserve(points);
   }
 
   /// Run on one scan. `scan_grid` indexes the scan's valid points; `seeds` are indices of the
@@ -147,14 +148,20 @@ class SpatialConsistencyCheck {
     if (s.grow_radius > 0.0) {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
+      count_open(scan_grid, eligible);
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue
+        const Eigen::Vector3f& q = points[dynamic_[f]];
+        // Inside a dense mover every point around is visited already: skip the search.
+        if (!scan_grid.any_cell_in_box(q, gr, [&](std::size_t c) { return open_[c] > 0; }))
+          continue;
         const auto id = static_cast<std::size_t>(cluster_of_[f]);
         const Eigen::Vector3f lo = box_lo_[id] - margin, hi = box_hi_[id] + margin;
-        scan_grid.for_each_in_radius(points[dynamic_[f]], gr, [&](std::uint32_t j, float) {
+        scan_grid.for_each_in_radius(q, gr, [&](std::uint32_t j, float) {
           if (candidate_of_[j] != 0 || (eligible != nullptr && eligible[j] == 0)) return;
           const Eigen::Vector3f& p = points[j];
           if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return;
           candidate_of_[j] = 1;  // visited either way
+          --open_[static_cast<std::size_t>(scan_grid.cell_of(j))];
           if (on_structure(p)) return;
           dynamic_.push_back(j);
           cluster_of_.push_back(static_cast<std::int32_t>(id));
@@ -171,8 +178,17 @@ class SpatialConsistencyCheck {
   const ConsistencyStats& stats() const { return stats_; }
 
  private:
+  /// open_[c] = points of scan cell c the growth may still visit (eligible, not yet visited).
+  void count_open(const search::PointGrid& grid, const std::uint8_t* eligible) {
+    open_.assign(grid.num_cells(), 0);
+    for (std::size_t c = 0; c < grid.num_cells(); ++c)
+      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
+        open_[c] += candidate_of_[*m] == 0 && (eligible == nullptr || eligible[*m] != 0);
+  }
+
   PointDbscan dbscan_;
   std::vector<std::uint8_t> candidate_of_;
+  std::vector<std::uint32_t> open_;
   std::vector<std::uint32_t> candidates_;
   std::vector<Eigen::Vector3f> positions_;
   std::vector<std::int32_t> labels_;

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -20,9 +21,10 @@ namespace dlivo::map {
 
 struct VisibilityFilterSettings {
   bool enabled = true;
-  /// Only points near this frame's dynamic points wait (where a missed part of a mover can
-  /// be): within one cell of this size around a cell holding one [m]; 0: every point waits.
-  double near_dynamic_cell = 1.0;
+  /// 0: every new point waits (a mover the detector missed for a whole frame leaves points
+  /// far from any dynamic label). > 0: only points within one cell of this size around a
+  /// cell holding one of this frame's dynamic points wait, the others enter at once [m].
+  double near_dynamic_cell = 0.0;
   bool near_pending = false;  ///< points near undecided points wait too
   /// Frames a new point waits, tested against each later scan [frames]; at 10 Hz, 2 s (a
   /// mover seen from behind, or crossing slowly, can cover its old place for a second).
@@ -80,6 +82,7 @@ class VisibilityFilter {
   void clear() {
     entries_.clear();
     head_ = 0;
+    decided_ = 0;
     frame_ = 0;
   }
 
@@ -108,7 +111,7 @@ class VisibilityFilter {
            frame_ - entries_[head_].frame > static_cast<std::uint32_t>(settings_.hold_frames))
       release(entries_[head_++], kept, dropped, stats);
     compact();
-    stats.held = entries_.size() - head_;
+    stats.held = held();
     return stats;
   }
 
@@ -120,7 +123,10 @@ class VisibilityFilter {
     return stats;
   }
 
-  std::size_t held() const { return entries_.size() - head_; }
+  /// Points still waiting for a decision.
+  std::size_t held() const { return entries_.size() - decided_; }
+  /// Entries in the buffer, decided ones not yet compacted away included (memory checks).
+  std::size_t buffered() const { return entries_.size(); }
   const RangeImage& range_image() const { return image_; }
 
  private:
@@ -155,27 +161,33 @@ class VisibilityFilter {
   }
 
   void release(Entry& e, std::vector<Item>& kept, std::vector<Item>& dropped,
-               VisibilityFrameStats& stats) const {
+               VisibilityFrameStats& stats) {
     if (e.decided) return;
     e.decided = true;
+    ++decided_;
     const bool seen_through = e.through >= settings_.min_seen_through && e.through > e.seen;
     (seen_through ? dropped : kept).push_back(e.item);
     ++(seen_through ? stats.dropped : stats.released);
   }
 
-  /// Moves the waiting entries to the front once the released ones fill half the buffer, so
-  /// the buffer's size stays bounded by the points of hold_frames + 1 frames (no reallocation
-  /// once it has grown to that).
+  /// Removes the decided entries once they fill half the buffer, keeping the waiting ones in
+  /// frame order: the buffer stays within twice the points still waiting (structure leaves
+  /// after early_accept frames, so that is far fewer than hold_frames frames of new points),
+  /// and no reallocation once it has grown to that.
   void compact() {
-    if (head_ == 0 || 2 * head_ < entries_.size()) return;
-    entries_.erase(entries_.begin(), entries_.begin() + static_cast<std::ptrdiff_t>(head_));
+    if (decided_ == 0 || 2 * decided_ < entries_.size()) return;
+    entries_.erase(
+        std::remove_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.decided; }),
+        entries_.end());
     head_ = 0;
+    decided_ = 0;
   }
 
   Settings settings_;
   RangeImage image_;
   std::vector<Entry> entries_;
-  std::size_t head_ = 0;
+  std::size_t head_ = 0;     ///< entries before it are decided and past their wait
+  std::size_t decided_ = 0;  ///< decided entries in the buffer (all before head_, some after)
   std::uint32_t frame_ = 0;
 };
 

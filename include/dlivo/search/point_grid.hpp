@@ -98,6 +98,21 @@ class PointGrid {
         }
   }
 
+  /// Whether pred(cell id) holds for some non-empty cell that the box q +- radius touches
+  /// (every cell for_each_in_radius would visit); stops at the first that does.
+  template <typename Pred>
+  bool any_cell_in_box(const Eigen::Vector3f& q, float radius, Pred&& pred) const {
+    const VoxelKey lo = voxel_of(q.x() - radius, q.y() - radius, q.z() - radius, inv_);
+    const VoxelKey hi = voxel_of(q.x() + radius, q.y() + radius, q.z() + radius, inv_);
+    for (std::int32_t z = lo.z; z <= hi.z; ++z)
+      for (std::int32_t y = lo.y; y <= hi.y; ++y)
+        for (std::int32_t x = lo.x; x <= hi.x; ++x) {
+          const std::int32_t c = find_cell({x, y, z});
+          if (c >= 0 && pred(static_cast<std::size_t>(c))) return true;
+        }
+    return false;
+  }
+
   /// Reserve for `points` points in `cells` cells.
   void reserve(std::size_t points, std::size_t cells) {
     index_.reserve(cells);

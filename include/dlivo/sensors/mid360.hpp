@@ -23,8 +23,10 @@ struct Mid360 {
   static constexpr int kPointsPerScan = 20000;  ///< 200k points/s at 10 Hz
   static constexpr double kDownsampleVoxel = 0.3;
   /// Sparse returns (about a third of an OS1-32's per degree squared): the K neighbours of a
-  /// query spread wider, and larger search voxels visit fewer empty cells for them [m].
-  static constexpr double kShortTermVoxel = 0.3;
+  /// query spread wider (most far queries find too few within the threshold and search all
+  /// of it), and larger search voxels visit fewer cells for them. Speed only; the search is
+  /// exact. 0.3 -> 0.8 halved the dynamic stage on the street drive [m].
+  static constexpr double kShortTermVoxel = 0.8;
 };
 
 }  // namespace dlivo::sensors
