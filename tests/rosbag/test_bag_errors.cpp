@@ -289,6 +289,38 @@ TEST_CASE("corrupted bytes inside a bag never crash the reader") {
   }
 }
 
+TEST_CASE("a chunk header claiming a gigabyte is refused or decompressed as far as it goes") {
+  if (!python_rosbag_available()) return;
+  TempDir dir("claim");
+  const fs::path& seq = small_sequence();
+  for (const char* compression : {"bz2", "lz4"}) {
+    SUBCASE(compression) {
+      const fs::path bag = dir / "good.bag";
+      write_bag(seq, bag,
+                std::string("--lidar ouster --image none --max-scans 2 --compression ") +
+                    compression);
+      std::string bytes = read_bytes(bag);
+      // The first chunk record's header: a compression=... field, then size=<uint32>.
+      const std::size_t comp = bytes.find(std::string("compression=") + compression);
+      REQUIRE(comp != std::string::npos);
+      const std::string field("size=");
+      const std::size_t at = bytes.find(field, comp);
+      REQUIRE(at != std::string::npos);
+      const std::uint32_t claim = (1u << 30) - 1;  // just under the reader's record limit
+      std::memcpy(&bytes[at + field.size()], &claim, 4);
+      const fs::path p = dir / "claim.bag";
+      write_bytes(p, bytes);
+      const std::string err = read_everything(p, seq_options(seq));
+      CHECK(err.find("claim.bag") != std::string::npos);
+      if (std::string(compression) == "lz4") {
+        CHECK(err.find("more than lz4 can expand to") != std::string::npos);
+      } else {
+        CHECK(err.find("does not decompress to its 1073741823 bytes") != std::string::npos);
+      }
+    }
+  }
+}
+
 TEST_CASE("bad topic choices: missing, wrong type, ambiguous") {
   if (!python_rosbag_available()) return;
   TempDir dir("topics");

@@ -336,14 +336,28 @@ class BagFile {
     } else {
       compressed_.resize(ch.data_len);
       read_at(ch.data_pos, compressed_.data(), ch.data_len, "chunk data");
-      chunk_data_.resize(ch.size);
-      unsigned int out_len = static_cast<unsigned int>(ch.size);
+      // The chunk header's size is only a claim: a corrupt one must not make the reader
+      // allocate and clear up to a gigabyte. lz4 expands a byte into at most 255, so a larger
+      // claim is refused; bz2 has no such bound and is decompressed into a buffer that grows
+      // with the output it really produces.
+      if (ch.compression == 2 && ch.size > 255 * static_cast<std::uint64_t>(ch.data_len) + 4096) {
+        fail_at(ch.pos, "lz4 chunk claims " + std::to_string(ch.size) + " bytes from " +
+                            std::to_string(ch.data_len) +
+                            " compressed, more than lz4 can expand to (corrupt bag)");
+      }
       char* src = reinterpret_cast<char*>(compressed_.data());
-      char* dst = reinterpret_cast<char*>(chunk_data_.data());
       const auto in_len = static_cast<unsigned int>(ch.data_len);
-      const bool ok = ch.compression == 1
-                          ? BZ2_bzBuffToBuffDecompress(dst, &out_len, src, in_len, 0, 0) == BZ_OK
-                          : roslz4_buffToBuffDecompress(src, in_len, dst, &out_len) == ROSLZ4_OK;
+      std::uint64_t out_len = ch.size;
+      bool ok = false;
+      if (ch.compression == 1) {
+        ok = bz2_decompress(src, in_len, ch.size, out_len);
+      } else {
+        chunk_data_.resize(ch.size);
+        unsigned int len = static_cast<unsigned int>(ch.size);
+        char* dst = reinterpret_cast<char*>(chunk_data_.data());
+        ok = roslz4_buffToBuffDecompress(src, in_len, dst, &len) == ROSLZ4_OK;
+        out_len = len;
+      }
       if (!ok || out_len != ch.size) {
         fail_at(ch.pos, std::string(ch.compression == 1 ? "bz2" : "lz4") +
                             " chunk does not decompress to its " + std::to_string(ch.size) +
@@ -351,6 +365,35 @@ class BagFile {
       }
     }
     loaded_ = k;
+  }
+
+  /// Decompress a bz2 stream of at most `expected` bytes into chunk_data_, growing it with
+  /// the output; false on a corrupt or truncated stream, or one longer than `expected`.
+  bool bz2_decompress(char* src, unsigned int in_len, std::uint64_t expected,
+                      std::uint64_t& produced) {
+    bz_stream strm{};
+    if (BZ2_bzDecompressInit(&strm, 0, 0) != BZ_OK) return false;
+    struct End {
+      bz_stream* s;
+      ~End() { BZ2_bzDecompressEnd(s); }
+    } end{&strm};
+    strm.next_in = src;
+    strm.avail_in = in_len;
+    std::uint64_t capacity = std::min<std::uint64_t>(
+        expected, std::max<std::uint64_t>(1 << 16, 8 * static_cast<std::uint64_t>(in_len)));
+    produced = 0;
+    for (;;) {
+      chunk_data_.resize(capacity);
+      strm.next_out = reinterpret_cast<char*>(chunk_data_.data()) + produced;
+      strm.avail_out = static_cast<unsigned int>(capacity - produced);
+      const int ret = BZ2_bzDecompress(&strm);
+      produced = capacity - strm.avail_out;
+      if (ret == BZ_STREAM_END) return true;
+      if (ret != BZ_OK) return false;
+      if (strm.avail_out > 0) return false;    // input used up before the stream's end
+      if (capacity == expected) return false;  // more output than the chunk claims
+      capacity = std::min<std::uint64_t>(expected, 2 * capacity);
+    }
   }
 
   std::filesystem::path path_;
