@@ -1878,6 +1878,7 @@ class MoverMemory {
 // No step rebuilds the structure or touches points of other scans.
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -2283,12 +2284,16 @@ class ShortTermMap {
     last_shift_ = 0.0;
     rebase_if_needed(end_time);
     newest_.clear();
+    ScanInfo info{origin, end_time, end_time, end_time, false};
     for (std::size_t i = 0; i < n; ++i) {
       if (mask != nullptr && mask[i] == 0) continue;
       newest_.push_back({points[i].x(), points[i].y(), points[i].z(), local_time(times[i])});
+      info.first_time = info.has_points ? std::min(info.first_time, times[i]) : times[i];
+      info.last_time = info.has_points ? std::max(info.last_time, times[i]) : times[i];
+      info.has_points = true;
     }
     push_newest();
-    scans_.push_back({origin, end_time});
+    scans_.push_back(info);
   }
 
   /// Apply a rigid correction to the newest scan (delta = T_corrected * T_used^-1) and
@@ -2363,6 +2368,21 @@ class ShortTermMap {
     return false;
   }
 
+  /// Times of the earliest and the latest stored point (local clock) [s]; false if none.
+  bool point_time_range(float& first, float& last) const {
+    bool any = false;
+    double lo = 0.0, hi = 0.0;
+    for (const ScanInfo& s : scans_) {
+      if (!s.has_points) continue;
+      lo = any ? std::min(lo, s.first_time) : s.first_time;
+      hi = any ? std::max(hi, s.last_time) : s.last_time;
+      any = true;
+    }
+    first = local_time(lo);
+    last = local_time(hi);
+    return any;
+  }
+
   /// Time between the oldest and the newest scan end in the window [s] (0 with one scan).
   double history() const {
     return scans_.empty() ? 0.0 : scans_.back().end_time - scans_.front().end_time;
@@ -2382,6 +2402,8 @@ class ShortTermMap {
   struct ScanInfo {
     Eigen::Vector3d origin;
     double end_time;
+    double first_time, last_time;  ///< of its stored points [s]
+    bool has_points;
   };
 
   void expire(double end_time) {
@@ -3314,7 +3336,7 @@ struct PointEvaluation {
   PointState state = PointState::kUnknown;
   Reason reason = Reason::kTooFewNeighbours;
   float nt = 0.0f;     ///< |n_t| of the normal read (0 when not computed) [unitless]
-  int neighbours = 0;  ///< neighbours found [count]
+  int neighbours = 0;  ///< neighbours found [count]; 0 when the search was skipped
 };
 
 template <typename Scalar = float>
@@ -3363,6 +3385,10 @@ class StClassifier {
                             ? static_cast<float>(max_d) * (1.0f + 1e-6f)
                             : static_cast<float>(std::max(settings_.search_radius,
                                                           settings_.search_radius_factor * max_d));
+    if (settings_.time_delayed && cannot_fill(map, t_query)) {
+      ev.reason = Reason::kTooFewNeighbours;  // what the search would find, without searching
+      return ev;
+    }
     const int n = search_(map.grid(), q, t_query, params, nb_);
     ev.neighbours = n;
     const NeighbourhoodStatus status =
@@ -3410,6 +3436,19 @@ class StClassifier {
     return normal.nt() > static_cast<Scalar>(settings_.st_normal.unstable_threshold)
                ? PointState::kUnstable
                : PointState::kStable;
+  }
+
+  /// Whether the bin cap makes K neighbours impossible for a query at t_query: the stored
+  /// points span too few temporal bins (a window still filling, after start-up or a gap), so
+  /// every search would widen to its threshold, at its costliest, and come back short.
+  bool cannot_fill(const ShortTermMap& map, float t_query) const {
+    if (knn_.max_per_bin <= 0) return false;
+    float first = 0.0f, last = 0.0f;
+    if (!map.point_time_range(first, last)) return true;
+    const float inv = 1.0f / knn_.bin_width;
+    const int bins =
+        search::temporal_bin(last, t_query, inv) - search::temporal_bin(first, t_query, inv) + 1;
+    return bins * knn_.max_per_bin < knn_.k;
   }
 
   /// The neighbours of the last evaluate() (sorted by distance).
@@ -13082,6 +13121,7 @@ struct VisibilityFilterSettings {
   /// 0: every new point waits (a mover the detector missed for a whole frame leaves points
   /// far from any dynamic label). > 0: only points within one cell of this size around a
   /// cell holding one of this frame's dynamic points wait, the others enter at once [m].
+  /// The pipeline's defaults use 1 m for non-repetitive (Livox) patterns.
   double near_dynamic_cell = 0.0;
   bool near_pending = false;  ///< points near undecided points wait too
   /// Frames a new point waits, tested against each later scan [frames]; at 10 Hz, 2 s (a
@@ -13643,6 +13683,12 @@ PipelineSettings default_settings() {
       sensors::short_term_voxel_or<LidarTraits>(s.detector.short_term.voxel_size);
   s.detector.st_normal.repeating_pattern =
       LidarTraits::kPattern != sensors::ScanPattern::kNonRepetitive;
+  // A non-repetitive pattern seldom returns to a direction cell, so a waiting point gathers
+  // few votes and waits the whole hold: there only points next to dynamic ones wait (letting
+  // every point wait cost 4-6 ms per frame on the Avia and Mid-360 walks and drives for an RNR
+  // change of 0 to 0.4 points).
+  if (LidarTraits::kPattern == sensors::ScanPattern::kNonRepetitive)
+    s.visibility.near_dynamic_cell = 1.0;
   return s;
 }
 

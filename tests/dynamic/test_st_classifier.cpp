@@ -108,3 +108,37 @@ TEST_CASE("coarse-to-fine reading labels like the reading of every query voxel")
   CHECK(recall_b > recall_a - 0.03);
   CHECK(queries_b * 2 < queries_a);  // the point of it
 }
+
+TEST_CASE("a window of too few sweeps for K capped neighbours is unknown without a search") {
+  const dlivo_test::Scene scene = walking_room();
+  DetectorSettings s;  // K = 20, at most 6 per 0.1 s bin: four sweeps are needed
+  StClassifier<float> classifier(s);
+  ShortTermMap map;
+  dlivo::search::TimedNeighbor nb[dlivo::search::kMaxKnn];
+  dlivo::search::TimedKnnParams params;
+  params.k = s.neighbourhood.k;
+  params.max_per_bin = static_cast<int>(s.neighbourhood.max_bin_share * s.neighbourhood.k);
+  params.max_radius = 10.0f;  // no distance limit: only the bins keep the search short
+  for (int k = 0; k < 5; ++k) {
+    const dlivo_test::Scan scan = dlivo_test::render(scene, k, 2);
+    map.insert_scan(scan.points.data(), scan.times.data(), nullptr, scan.points.size(), scan.origin,
+                    scan.end_time);
+    std::size_t skipped = 0, searched = 0;
+    for (std::size_t i = 0; i < scan.points.size(); i += 11) {
+      const float t = map.local_time(scan.times[i]);
+      const auto ev = classifier.evaluate(map, scan.points[i], t, scan.origin.cast<float>(), true);
+      const int n = dlivo::search::timed_knn(map.grid(), scan.points[i], t, params, nb);
+      if (n < params.k) CHECK(ev.state == PointState::kUnknown);  // the search agrees
+      if (ev.neighbours == 0) {
+        CHECK(ev.reason == Reason::kTooFewNeighbours);
+        CHECK(n < params.k);
+        ++skipped;
+      } else {
+        ++searched;
+      }
+    }
+    CAPTURE(k);
+    if (k < 2) CHECK(searched == 0);  // one or two sweeps touch at most 3 bins: 6 x 3 < 20
+    if (k == 4) CHECK(skipped == 0);  // five sweeps can fill K
+  }
+}

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -54,12 +55,16 @@ class ShortTermMap {
     last_shift_ = 0.0;
     rebase_if_needed(end_time);
     newest_.clear();
+    ScanInfo info{origin, end_time, end_time, end_time, false};
     for (std::size_t i = 0; i < n; ++i) {
       if (mask != nullptr && mask[i] == 0) continue;
       newest_.push_back({points[i].x(), points[i].y(), points[i].z(), local_time(times[i])});
+      info.first_time = info.has_points ? std::min(info.first_time, times[i]) : times[i];
+      info.last_time = info.has_points ? std::max(info.last_time, times[i]) : times[i];
+      info.has_points = true;
     }
     push_newest();
-    scans_.push_back({origin, end_time});
+    scans_.push_back(info);
   }
 
   /// Apply a rigid correction to the newest scan (delta = T_corrected * T_used^-1) and
@@ -134,6 +139,21 @@ class ShortTermMap {
     return false;
   }
 
+  /// Times of the earliest and the latest stored point (local clock) [s]; false if none.
+  bool point_time_range(float& first, float& last) const {
+    bool any = false;
+    double lo = 0.0, hi = 0.0;
+    for (const ScanInfo& s : scans_) {
+      if (!s.has_points) continue;
+      lo = any ? std::min(lo, s.first_time) : s.first_time;
+      hi = any ? std::max(hi, s.last_time) : s.last_time;
+      any = true;
+    }
+    first = local_time(lo);
+    last = local_time(hi);
+    return any;
+  }
+
   /// Time between the oldest and the newest scan end in the window [s] (0 with one scan).
   double history() const {
     return scans_.empty() ? 0.0 : scans_.back().end_time - scans_.front().end_time;
@@ -153,6 +173,8 @@ class ShortTermMap {
   struct ScanInfo {
     Eigen::Vector3d origin;
     double end_time;
+    double first_time, last_time;  ///< of its stored points [s]
+    bool has_points;
   };
 
   void expire(double end_time) {

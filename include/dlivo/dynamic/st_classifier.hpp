@@ -36,7 +36,7 @@ struct PointEvaluation {
   PointState state = PointState::kUnknown;
   Reason reason = Reason::kTooFewNeighbours;
   float nt = 0.0f;     ///< |n_t| of the normal read (0 when not computed) [unitless]
-  int neighbours = 0;  ///< neighbours found [count]
+  int neighbours = 0;  ///< neighbours found [count]; 0 when the search was skipped
 };
 
 template <typename Scalar = float>
@@ -85,6 +85,10 @@ class StClassifier {
                             ? static_cast<float>(max_d) * (1.0f + 1e-6f)
                             : static_cast<float>(std::max(settings_.search_radius,
                                                           settings_.search_radius_factor * max_d));
+    if (settings_.time_delayed && cannot_fill(map, t_query)) {
+      ev.reason = Reason::kTooFewNeighbours;  // what the search would find, without searching
+      return ev;
+    }
     const int n = search_(map.grid(), q, t_query, params, nb_);
     ev.neighbours = n;
     const NeighbourhoodStatus status =
@@ -132,6 +136,19 @@ class StClassifier {
     return normal.nt() > static_cast<Scalar>(settings_.st_normal.unstable_threshold)
                ? PointState::kUnstable
                : PointState::kStable;
+  }
+
+  /// Whether the bin cap makes K neighbours impossible for a query at t_query: the stored
+  /// points span too few temporal bins (a window still filling, after start-up or a gap), so
+  /// every search would widen to its threshold, at its costliest, and come back short.
+  bool cannot_fill(const ShortTermMap& map, float t_query) const {
+    if (knn_.max_per_bin <= 0) return false;
+    float first = 0.0f, last = 0.0f;
+    if (!map.point_time_range(first, last)) return true;
+    const float inv = 1.0f / knn_.bin_width;
+    const int bins =
+        search::temporal_bin(last, t_query, inv) - search::temporal_bin(first, t_query, inv) + 1;
+    return bins * knn_.max_per_bin < knn_.k;
   }
 
   /// The neighbours of the last evaluate() (sorted by distance).

@@ -24,6 +24,7 @@ struct VisibilityFilterSettings {
   /// 0: every new point waits (a mover the detector missed for a whole frame leaves points
   /// far from any dynamic label). > 0: only points within one cell of this size around a
   /// cell holding one of this frame's dynamic points wait, the others enter at once [m].
+  /// The pipeline's defaults use 1 m for non-repetitive (Livox) patterns.
   double near_dynamic_cell = 0.0;
   bool near_pending = false;  ///< points near undecided points wait too
   /// Frames a new point waits, tested against each later scan [frames]; at 10 Hz, 2 s (a

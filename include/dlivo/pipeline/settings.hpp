@@ -56,6 +56,12 @@ PipelineSettings default_settings() {
       sensors::short_term_voxel_or<LidarTraits>(s.detector.short_term.voxel_size);
   s.detector.st_normal.repeating_pattern =
       LidarTraits::kPattern != sensors::ScanPattern::kNonRepetitive;
+  // A non-repetitive pattern seldom returns to a direction cell, so a waiting point gathers
+  // few votes and waits the whole hold: there only points next to dynamic ones wait (letting
+  // every point wait cost 4-6 ms per frame on the Avia and Mid-360 walks and drives for an RNR
+  // change of 0 to 0.4 points).
+  if (LidarTraits::kPattern == sensors::ScanPattern::kNonRepetitive)
+    s.visibility.near_dynamic_cell = 1.0;
   return s;
 }
 
