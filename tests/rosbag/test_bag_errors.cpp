@@ -296,9 +296,9 @@ TEST_CASE("a chunk header claiming a gigabyte is refused or decompressed as far 
   for (const char* compression : {"bz2", "lz4"}) {
     SUBCASE(compression) {
       const fs::path bag = dir / "good.bag";
-      write_bag(seq, bag,
-                std::string("--lidar ouster --image none --max-scans 2 --compression ") +
-                    compression);
+      write_bag(
+          seq, bag,
+          std::string("--lidar ouster --image none --max-scans 2 --compression ") + compression);
       std::string bytes = read_bytes(bag);
       // The first chunk record's header: a compression=... field, then size=<uint32>.
       const std::size_t comp = bytes.find(std::string("compression=") + compression);
