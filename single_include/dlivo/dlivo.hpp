@@ -2288,6 +2288,7 @@ class ShortTermMap {
     for (std::size_t i = 0; i < n; ++i) {
       if (mask != nullptr && mask[i] == 0) continue;
       newest_.push_back({points[i].x(), points[i].y(), points[i].z(), local_time(times[i])});
+      if (!std::isfinite(times[i])) continue;  // the caller's mask normally drops these
       info.first_time = info.has_points ? std::min(info.first_time, times[i]) : times[i];
       info.last_time = info.has_points ? std::max(info.last_time, times[i]) : times[i];
       info.has_points = true;
@@ -2368,7 +2369,8 @@ class ShortTermMap {
     return false;
   }
 
-  /// Times of the earliest and the latest stored point (local clock) [s]; false if none.
+  /// Times of the earliest and the latest stored point with a finite time (local clock) [s];
+  /// false if none.
   bool point_time_range(float& first, float& last) const {
     bool any = false;
     double lo = 0.0, hi = 0.0;
@@ -13269,9 +13271,9 @@ class VisibilityFilter {
   }
 
   /// Removes the decided entries once they fill half the buffer, keeping the waiting ones in
-  /// frame order: the buffer stays within twice the points still waiting (structure leaves
-  /// after early_accept frames, so that is far fewer than hold_frames frames of new points),
-  /// and no reallocation once it has grown to that.
+  /// frame order: the buffer stays within twice the points still waiting plus one frame's new
+  /// ones (structure leaves after early_accept frames, so that is far fewer than hold_frames
+  /// frames of new points), and no reallocation once it has grown to that.
   void compact() {
     if (decided_ == 0 || 2 * decided_ < entries_.size()) return;
     entries_.erase(

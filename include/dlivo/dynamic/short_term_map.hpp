@@ -59,6 +59,7 @@ class ShortTermMap {
     for (std::size_t i = 0; i < n; ++i) {
       if (mask != nullptr && mask[i] == 0) continue;
       newest_.push_back({points[i].x(), points[i].y(), points[i].z(), local_time(times[i])});
+      if (!std::isfinite(times[i])) continue;  // the caller's mask normally drops these
       info.first_time = info.has_points ? std::min(info.first_time, times[i]) : times[i];
       info.last_time = info.has_points ? std::max(info.last_time, times[i]) : times[i];
       info.has_points = true;
@@ -139,7 +140,8 @@ class ShortTermMap {
     return false;
   }
 
-  /// Times of the earliest and the latest stored point (local clock) [s]; false if none.
+  /// Times of the earliest and the latest stored point with a finite time (local clock) [s];
+  /// false if none.
   bool point_time_range(float& first, float& last) const {
     bool any = false;
     double lo = 0.0, hi = 0.0;

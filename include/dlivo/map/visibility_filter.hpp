@@ -172,9 +172,9 @@ class VisibilityFilter {
   }
 
   /// Removes the decided entries once they fill half the buffer, keeping the waiting ones in
-  /// frame order: the buffer stays within twice the points still waiting (structure leaves
-  /// after early_accept frames, so that is far fewer than hold_frames frames of new points),
-  /// and no reallocation once it has grown to that.
+  /// frame order: the buffer stays within twice the points still waiting plus one frame's new
+  /// ones (structure leaves after early_accept frames, so that is far fewer than hold_frames
+  /// frames of new points), and no reallocation once it has grown to that.
   void compact() {
     if (decided_ == 0 || 2 * decided_ < entries_.size()) return;
     entries_.erase(
