@@ -60,10 +60,14 @@ LOCALISATION_SETUPS = (
     ("Mid-360 street drive", "mid360", "street", "drive", ()),
 )
 CROWD_SETUP = ("OS1-32 office walk, crowd", "os1-32", "office", "walk", ("--crowd",))
+# Movers on most of every scan: the issue's "crowd crossing close to the sensor" at its densest.
+DENSE_CROWD_SETUP = ("OS1-32 office walk, dense crowd", "os1-32", "office", "walk",
+                     ("--dense-crowd",))
 LOCALISATION_VARIANTS = (
     ("dlivo", ()),
     ("no_dynamic", ("--no-dynamic",)),
     ("no_vio", ("--no-vio",)),
+    ("no_vio_no_dynamic", ("--no-vio", "--no-dynamic")),
 )
 
 
@@ -389,6 +393,7 @@ def localisation_experiment(runner, seconds, seeds):
     setups = [(lbl, lidar, scene, motion, extra, seed)
               for (lbl, lidar, scene, motion, extra) in LOCALISATION_SETUPS for seed in seeds]
     setups.append(CROWD_SETUP + (seeds[0],))
+    setups += [DENSE_CROWD_SETUP + (seed,) for seed in seeds]
     seqs = [Sequence(runner, lidar, scene, motion, seconds, seed, extra)
             for (_, lidar, scene, motion, extra, seed) in setups]
     print("localisation: %d sequences" % len(seqs), flush=True)
@@ -397,7 +402,8 @@ def localisation_experiment(runner, seconds, seeds):
     cmds = [s.cmd for s in seqs]
     # One run at a time: these runs' timing.csv feeds the timing table and the real-time factor.
     for (lbl, _, _, _, extra, seed), s in zip(setups, seqs):
-        row = {"label": lbl, "seed": seed, "crowd": "--crowd" in extra, "seq": s, "runs": {}}
+        row = {"label": lbl, "seed": seed, "seq": s, "runs": {},
+               "crowd": bool({"--crowd", "--dense-crowd"} & set(extra))}
         for variant, flags in LOCALISATION_VARIANTS:
             reused_before = runner.reused
             res = run_and_eval(runner, s, variant, flags)
@@ -456,21 +462,26 @@ def localisation_section(runner, rows, cmds, seconds):
     out.append(
         "ATE RMSE [cm] after SE(3) Umeyama alignment (`dlivo_eval`, as `evo_ape -a`), %g s per "
         "sequence with camera. `--no-dynamic` is the static-world setting of FAST-LIVO2 (every "
-        "point enters the LIO and the VIO), `--no-vio` the LIO alone with dynamic removal. "
+        "point enters the LIO and the VIO), `--no-vio` the LIO alone with dynamic removal, "
+        "`--no-vio --no-dynamic` the LIO alone without it (the static-world LiDAR-inertial "
+        "baseline). "
         "The F1 column scores dlivo's per-point dynamic labels; the map columns give SRR / RNR "
         "[%%] of the static map of dlivo and of `--no-dynamic` (the map before / after dynamic "
         "removal), computed after the ATE alignment, whose rotation angle is listed because a "
         "large one moves the whole map off the reference." % seconds)
     out.append("")
-    out.append("| sequence | seed | dlivo | --no-dynamic | --no-vio | dlivo F1 | "
-               "dlivo map SRR / RNR | --no-dynamic map SRR / RNR | dlivo alignment [deg] |")
-    out.append("|---|---|---|---|---|---|---|---|---|")
+    out.append("| sequence | seed | dlivo | --no-dynamic | --no-vio | --no-vio --no-dynamic | "
+               "dlivo F1 | dlivo map SRR / RNR | --no-dynamic map SRR / RNR | "
+               "dlivo alignment [deg] |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         ev = {k: v["eval"] for k, v in row["runs"].items()}
-        out.append("| %s | %d | %s | %s | %s | %s | %s / %s | %s / %s | %s |" % (
+        out.append("| %s | %d | %s | %s | %s | %s | %s | %s / %s | %s / %s | %s |" % (
             row["label"], row["seed"],
             fmt(100.0 * ev["dlivo"]["ate"]["rmse"]), fmt(100.0 * ev["no_dynamic"]["ate"]["rmse"]),
-            fmt(100.0 * ev["no_vio"]["ate"]["rmse"]), fmt(ev["dlivo"]["labels"]["f1"], 3),
+            fmt(100.0 * ev["no_vio"]["ate"]["rmse"]),
+            fmt(100.0 * ev["no_vio_no_dynamic"]["ate"]["rmse"]),
+            fmt(ev["dlivo"]["labels"]["f1"], 3),
             fmt(pct(ev["dlivo"]["map"]["srr"])), fmt(pct(ev["dlivo"]["map"]["rnr"])),
             fmt(pct(ev["no_dynamic"]["map"]["srr"])), fmt(pct(ev["no_dynamic"]["map"]["rnr"])),
             fmt(rotation_deg(ev["dlivo"]))))
@@ -538,7 +549,7 @@ def timing_section(runner, loc_rows, machine, jobs_note):
             machine["cpu"], machine["nproc"], *machine["load"], jobs_note))
     out.append("")
     groups = []
-    for setup in LOCALISATION_SETUPS + (CROWD_SETUP,):
+    for setup in LOCALISATION_SETUPS + (CROWD_SETUP, DENSE_CROWD_SETUP):
         runs = [r["runs"]["dlivo"] for r in loc_rows if r["label"] == setup[0]]
         if runs:
             groups.append((setup[0], runs))

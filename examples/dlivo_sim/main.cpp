@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-movers", no_movers, "no pedestrians or cars");
   app.add_flag("--no-camera", no_camera, "no camera images");
   app.add_flag("--crowd", spec.crowd, "pedestrians crossing close in front of the sensor");
+  app.add_flag("--dense-crowd", spec.dense_crowd,
+               "a stream of pedestrians walking one way around the sensor (most of every scan)");
   app.add_flag("--distortion", spec.camera_distortion, "radial-tangential camera lens");
   std::vector<std::string> faults;
   app.add_option("--fault", faults,

@@ -68,6 +68,7 @@ inline nlohmann::json scene_json(const dlivo::sim::Generator& gen, double mean_p
   j["seed"] = spec.seed;
   j["dynamic"] = spec.movers;
   j["crowd"] = spec.crowd;
+  j["dense_crowd"] = spec.dense_crowd;
   j["t0_ns"] = spec.t0_ns;
   j["n_scans"] = gen.scan_count();
   j["gt_voxel"] = 0.01;

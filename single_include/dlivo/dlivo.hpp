@@ -13663,8 +13663,10 @@ struct PipelineSettings {
   /// With a camera in the calibration, longer stretches without an image are reported [s].
   double max_camera_gap = 0.5;
   /// Scans with a larger share of valid points labelled dynamic are reported [0..1]: an
-  /// office walk has up to 8 % movers, the --crowd walk up to 26 % (generator truth).
+  /// office walk has up to 8 % movers, the --crowd walk up to 26 %, the --dense-crowd walk
+  /// up to 63 % (generator truth).
   double crowded_share = 0.15;
+
   lio::EstimatorSettings lio;
   dynamic::DetectorSettings detector;
   map::ColoredMapSettings output_map;
@@ -16590,6 +16592,8 @@ struct LayoutOptions {
   std::uint64_t seed = 1;  ///< random seed of movers, noise and textures
   bool movers = true;      ///< pedestrians (and cars outdoors)
   bool crowd = false;      ///< extra pedestrians crossing close in front of the sensor
+  /// a stream of pedestrians walking one way around the sensor, filling much of every scan
+  bool dense_crowd = false;
 };
 
 /// A scene in the world frame (origin = body at t = 0, yaw 0 along +x, z up) with its movers
@@ -16629,6 +16633,48 @@ inline void add_crowd(Layout& out, const LayoutOptions& o, Rng& rng) {
       m.ground_z = ground;
       m.finalize();
       out.world.movers.push_back(std::move(m));
+    }
+  }
+}
+
+/// A dense crowd (a concourse at rush hour): a stream of pedestrians walking one way, across
+/// the start heading (within +-17 degrees), past and around the sensor for the whole sequence,
+/// so that movers fill most of every scan and much of every image. Nobody walks through the
+/// sensor: paths that come closer than `clearance` are drawn again.
+inline void add_dense_crowd(Layout& out, const LayoutOptions& o, Rng& rng) {
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double rate = 30.0;      // pedestrians per second passing near the sensor
+  constexpr double ring = 4.0;       // they pass within this distance of it [m]
+  constexpr double half = 5.0;       // each walks 2 x half metres centred on that point
+  constexpr double clearance = 0.8;  // closest approach to the sensor [m]
+  const Trajectory traj(out.trajectory);
+  const double ground = -out.sensor_height;
+  const double flow_heading = (rng.uniform() < 0.5 ? 0.5 : -0.5) * kPi;
+  const int count = std::max(1, static_cast<int>(std::ceil(o.seconds * rate)));
+  for (int i = 0; i < count; ++i) {
+    for (int attempt = 0; attempt < 32; ++attempt) {
+      const double te = o.seconds * (i + rng.uniform()) / count;
+      const double r = std::sqrt(rng.uniform(clearance * clearance, ring * ring));  // area-uniform
+      const double a = rng.uniform(0.0, 2 * kPi);
+      const double h = flow_heading + rng.uniform(-0.3, 0.3);
+      const double speed = rng.uniform(1.0, 1.5);
+      const Eigen::Vector2d c =
+          traj.at(te).p.head<2>() + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+      const Eigen::Vector2d dir(std::cos(h), std::sin(h));
+      const double t0 = te - half / speed, t1 = te + half / speed;
+      bool clear = true;
+      for (double t = std::max(0.0, t0); t <= std::min(o.seconds, t1) && clear; t += 0.05) {
+        const Eigen::Vector2d xy = c + (t - te) * speed * dir;
+        clear = (xy - traj.at(t).p.head<2>()).norm() >= clearance;
+      }
+      if (!clear) continue;
+      Mover m = make_pedestrian_body(rng, rng.uniform(1.55, 1.9));
+      m.knot_t = {t0, t1};
+      m.knot_xy = {c - half * dir, c + half * dir};
+      m.ground_z = ground;
+      m.finalize();
+      out.world.movers.push_back(std::move(m));
+      break;
     }
   }
 }
@@ -16735,6 +16781,7 @@ inline Layout make_layout(const LayoutOptions& o) {
     m.ground_z -= origin.z();
   }
   if (o.movers && o.crowd) detail::add_crowd(out, o, mover_rng);
+  if (o.movers && o.dense_crowd) detail::add_dense_crowd(out, o, mover_rng);
   out.world.scene.finalize();
   return out;
 }
@@ -16753,6 +16800,7 @@ struct SequenceSpec {
   bool movers = true;              ///< pedestrians (and cars in the street)
   bool camera = true;              ///< render a 640 x 480 RGB frame at every scan end
   bool crowd = false;              ///< extra pedestrians crossing close in front of the sensor
+  bool dense_crowd = false;        ///< a one-way stream of pedestrians around the sensor
   bool camera_distortion = false;  ///< radial-tangential lens (else an ideal pinhole)
   bool imu_noise = true;           ///< false: the noisy IMU equals the clean one
   TimeNs t0_ns = 1'700'000'000'000'000'000;  ///< stamp of the sequence start [ns]
@@ -16806,8 +16854,8 @@ class Generator {
  public:
   explicit Generator(const SequenceSpec& spec)
       : spec_(spec),
-        layout_(make_layout(
-            {spec.scene, spec.motion, spec.seconds, spec.seed, spec.movers, spec.crowd})),
+        layout_(make_layout({spec.scene, spec.motion, spec.seconds, spec.seed, spec.movers,
+                             spec.crowd, spec.dense_crowd})),
         trajectory_(layout_.trajectory),
         pattern_(LidarPattern::from_name(spec.lidar)),
         calib_(sim_calibration(spec, pattern_)) {

@@ -91,6 +91,19 @@ TEST_CASE("faults: movers crowd the view (dlivo_sim --crowd)") {
   CHECK(r.ate < 0.0062);  // measured 0.0020 m
 }
 
+// dlivo_sim --dense-crowd: a one-way stream of pedestrians all around the sensor, most of every
+// scan's points (generator truth: up to 63 %).
+TEST_CASE("faults: movers cover most of the view (dlivo_sim --dense-crowd)") {
+  dlivo::sim::SequenceSpec spec = short_spec(6.0);
+  spec.dense_crowd = true;
+  const FaultRun r = run_faulty(spec, {});
+  report("dense crowd", r);
+  CHECK(r.peak_true_dynamic_share > 0.5);  // the scenario is the dense one
+  CHECK(warns(r, "crowded scans"));
+  CHECK(r.restarts == 0);
+  CHECK(r.ate < 0.0125);  // measured 0.0042 m (max error 0.023 m)
+}
+
 TEST_CASE("faults: a long rest after walking") {
   dlivo::sim::SequenceSpec spec = short_spec(12.0);
   spec.motion = "walk-rest";

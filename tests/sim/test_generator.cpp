@@ -134,6 +134,23 @@ TEST_CASE("the crowd option fills a large part of the view") {
   CHECK(share_crowd > 0.1);
 }
 
+TEST_CASE("the dense crowd option fills most of every scan") {
+  SequenceSpec spec = spec_of("office", "os1-32", "walk", 4.0);
+  spec.dense_crowd = true;
+  Generator gen(spec);
+  SimScan s;
+  double lowest = 1.0;
+  for (int k = 5; k < 40; k += 5) {
+    gen.scan(k, s);
+    std::size_t dyn = 0;
+    for (auto l : s.labels) dyn += l;
+    lowest = std::min(lowest, static_cast<double>(dyn) / static_cast<double>(s.labels.size()));
+  }
+  MESSAGE("lowest mover share of the dense crowd's scans: " << lowest);
+  CHECK(lowest > 0.5);
+  CHECK(check_scan(gen, 20, 7) > 500);  // the crowd's returns lie on the right surfaces
+}
+
 TEST_CASE("a spec fully determines the output, in any generation order") {
   SequenceSpec spec = spec_of("office", "mid360", "walk", 0.5);
   spec.camera = true;

@@ -113,3 +113,34 @@ TEST_CASE("crowd pedestrians exist only around their crossing and pass close to 
   }
   CHECK(close > 10);
 }
+
+TEST_CASE("the dense crowd walks one way around the sensor and never through it") {
+  const Layout plain = layout_of("office", "walk", 6);
+  LayoutOptions o;
+  o.scene = "office";
+  o.motion = "walk";
+  o.seconds = 6;
+  o.seed = 21;
+  o.dense_crowd = true;
+  const Layout dense = make_layout(o);
+  REQUIRE(dense.world.movers.size() > plain.world.movers.size() + 100);
+  const Trajectory traj(dense.trajectory);
+  const Mover& first = dense.world.movers[plain.world.movers.size()];
+  const Eigen::Vector2d flow = (first.knot_xy.back() - first.knot_xy.front()).normalized();
+  double nearest = 1e9;
+  int within_ring = 0;
+  for (std::size_t i = plain.world.movers.size(); i < dense.world.movers.size(); ++i) {
+    const Mover& m = dense.world.movers[i];
+    const Eigen::Vector2d dir = (m.knot_xy.back() - m.knot_xy.front()).normalized();
+    CHECK(dir.dot(flow) > std::cos(0.61));  // headings within +-0.3 rad of one flow direction
+    double closest = 1e9;
+    for (double t = std::max(0.0, m.knot_t.front()); t <= std::min(6.0, m.knot_t.back()); t += 0.01)
+      closest =
+          std::min(closest, (m.pose(t).translation().head<2>() - traj.at(t).p.head<2>()).norm());
+    nearest = std::min(nearest, closest);
+    if (closest < 4.0 + 1e-9) ++within_ring;
+  }
+  MESSAGE("closest approach of the dense crowd to the sensor: " << nearest << " m");
+  CHECK(nearest > 0.78);  // the 0.8 m clearance, checked at 20 Hz when drawn
+  CHECK(within_ring == static_cast<int>(dense.world.movers.size() - plain.world.movers.size()));
+}

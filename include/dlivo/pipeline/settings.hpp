@@ -34,8 +34,10 @@ struct PipelineSettings {
   /// With a camera in the calibration, longer stretches without an image are reported [s].
   double max_camera_gap = 0.5;
   /// Scans with a larger share of valid points labelled dynamic are reported [0..1]: an
-  /// office walk has up to 8 % movers, the --crowd walk up to 26 % (generator truth).
+  /// office walk has up to 8 % movers, the --crowd walk up to 26 %, the --dense-crowd walk
+  /// up to 63 % (generator truth).
   double crowded_share = 0.15;
+
   lio::EstimatorSettings lio;
   dynamic::DetectorSettings detector;
   map::ColoredMapSettings output_map;

@@ -32,6 +32,7 @@ struct SequenceSpec {
   bool movers = true;              ///< pedestrians (and cars in the street)
   bool camera = true;              ///< render a 640 x 480 RGB frame at every scan end
   bool crowd = false;              ///< extra pedestrians crossing close in front of the sensor
+  bool dense_crowd = false;        ///< a one-way stream of pedestrians around the sensor
   bool camera_distortion = false;  ///< radial-tangential lens (else an ideal pinhole)
   bool imu_noise = true;           ///< false: the noisy IMU equals the clean one
   TimeNs t0_ns = 1'700'000'000'000'000'000;  ///< stamp of the sequence start [ns]
@@ -85,8 +86,8 @@ class Generator {
  public:
   explicit Generator(const SequenceSpec& spec)
       : spec_(spec),
-        layout_(make_layout(
-            {spec.scene, spec.motion, spec.seconds, spec.seed, spec.movers, spec.crowd})),
+        layout_(make_layout({spec.scene, spec.motion, spec.seconds, spec.seed, spec.movers,
+                             spec.crowd, spec.dense_crowd})),
         trajectory_(layout_.trajectory),
         pattern_(LidarPattern::from_name(spec.lidar)),
         calib_(sim_calibration(spec, pattern_)) {
