@@ -10908,17 +10908,23 @@ class DepthMap {
 
 namespace dlivo::vio {
 
-/// Counts of projected dynamic points per pixel and their summed-area table, so that "does
-/// any dynamic point fall inside this patch footprint" is four lookups for any footprint size
-/// (patches at coarse pyramid levels cover 2^l times more pixels). Buffers are reused.
+/// Counts of projected dynamic points per pixel (or of the squares they cover, see build())
+/// and their summed-area table, so that "does any dynamic point fall inside this patch
+/// footprint" is four lookups for any footprint size (patches at coarse pyramid levels cover
+/// 2^l times more pixels). Buffers are reused.
 class DynamicMask {
  public:
   /// Projects `points` (frame X, e.g. world or LiDAR) with `T_C_X` into the camera. Points
   /// behind the camera or outside the image are ignored.
+  /// With `margin` > 0 [m] each point covers the square of half-size `margin` around it
+  /// instead of its pixel (radius in pixels shrinking with depth): a mover's points were taken
+  /// up to a sweep before the image, so its outline in the image lies up to a walking step of
+  /// a sweep away from them, a metric offset whatever the depth.
   template <class CameraT, class PointRange>
-  void build(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const PointRange& points) {
+  void build(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const PointRange& points,
+             double margin = 0.0) {
     begin(camera.width(), camera.height());
-    for (const auto& point : points) add(camera, T_C_X, detail::position_of(point));
+    for (const auto& point : points) add(camera, T_C_X, detail::position_of(point), margin);
     finish();
   }
 
@@ -10928,34 +10934,58 @@ class DynamicMask {
     width_ = width;
     height_ = height;
     count_ = 0;
-    hits_.assign(static_cast<std::size_t>(width) * height, 0);
+    hits_.assign(static_cast<std::size_t>(width + 1) * (height + 1), 0);
     table_.resize(static_cast<std::size_t>(width + 1) * (height + 1));
   }
   template <class CameraT>
-  void add(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const Eigen::Vector3d& p_X) {
+  void add(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const Eigen::Vector3d& p_X,
+           double margin = 0.0) {
     using S = typename CameraT::Vector2::Scalar;
     typename CameraT::Vector2 u = CameraT::Vector2::Zero();
-    if (!camera.project((T_C_X * p_X).template cast<S>(), u)) return;
+    const Eigen::Vector3d p_C = T_C_X * p_X;
+    if (!camera.project(p_C.template cast<S>(), u)) return;
     const int x = static_cast<int>(std::lround(u.x())), y = static_cast<int>(std::lround(u.y()));
     if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
-    ++hits_[static_cast<std::size_t>(y) * width_ + x];
+    int half = 0;
+    if (margin > 0.0) {  // the pixel offset of a point `margin` beside it, at its depth
+      typename CameraT::Vector2 v = CameraT::Vector2::Zero();
+      const Eigen::Vector3d beside = p_C + Eigen::Vector3d(margin, 0.0, 0.0);
+      if (camera.project(beside.template cast<S>(), v))
+        half = static_cast<int>(std::ceil(std::min(static_cast<double>(std::max(width_, height_)),
+                                                   static_cast<double>((v - u).norm()))));
+    }
+    cover(std::max(0, x - half), std::max(0, y - half), std::min(width_ - 1, x + half),
+          std::min(height_ - 1, y + half));
     ++count_;
   }
   void finish() {
+    // hits_ holds the covers' corner marks: two prefix sums give each pixel's cover count,
+    // a third pass its summed-area table.
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * stride + x;
+        if (x > 0) hits_[i] += hits_[i - 1];
+      }
+    for (int y = 1; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * stride + x;
+        hits_[i] += hits_[i - stride];
+      }
     std::fill(table_.begin(), table_.begin() + static_cast<std::ptrdiff_t>(stride), 0);
     for (int y = 0; y < height_; ++y) {
       std::int32_t row_sum = 0;
       table_[(y + 1) * stride] = 0;
       for (int x = 0; x < width_; ++x) {
-        row_sum += hits_[static_cast<std::size_t>(y) * width_ + x];
+        row_sum += hits_[static_cast<std::size_t>(y) * stride + x];
         table_[(y + 1) * stride + x + 1] = table_[y * stride + x + 1] + row_sum;
       }
     }
   }
 
   /// Dynamic points projected inside the square |x - u.x| <= half_extent, |y - u.y| <=
-  /// half_extent (level-0 pixels, clipped to the image).
+  /// half_extent (level-0 pixels, clipped to the image); with a build() margin, the covers of
+  /// its pixels summed instead.
   int count_in(const Eigen::Vector2d& u, double half_extent) const {
     if (width_ == 0) return 0;
     const int x0 = std::max(0, static_cast<int>(std::ceil(u.x() - half_extent - 0.5)));
@@ -11005,10 +11035,19 @@ class DynamicMask {
   int points() const { return count_; }  ///< dynamic points that landed in the image
 
  private:
+  /// One more cover of the pixels [x0, x1] x [y0, y1], as corner marks (see finish()).
+  void cover(int x0, int y0, int x1, int y1) {
+    const std::size_t stride = static_cast<std::size_t>(width_) + 1;
+    hits_[static_cast<std::size_t>(y0) * stride + x0] += 1;
+    hits_[static_cast<std::size_t>(y0) * stride + x1 + 1] -= 1;
+    hits_[static_cast<std::size_t>(y1 + 1) * stride + x0] -= 1;
+    hits_[static_cast<std::size_t>(y1 + 1) * stride + x1 + 1] += 1;
+  }
+
   int width_ = 0;
   int height_ = 0;
   int count_ = 0;
-  std::vector<std::int32_t> hits_;   // per pixel
+  std::vector<std::int32_t> hits_;   // (width + 1) x (height + 1): covers per pixel
   std::vector<std::int32_t> table_;  // (width + 1) x (height + 1) summed-area table
 };
 
@@ -12573,6 +12612,10 @@ struct CameraBranchSettings {
   /// A map point takes no colour when a dynamic (or undecided) LiDAR point projects within
   /// this distance of its pixel: beams are ~10 px apart on a mover at 640 x 480 [px].
   double color_mask_radius = 8.0;
+  /// ... or within this distance beside a dynamic point, at the point's depth [m]: a mover's
+  /// points are taken 0.05-0.1 s before the image (the camera's sector of a 10 Hz sweep), in
+  /// which a walking pedestrian moves about 0.1 m.
+  double color_mask_margin = 0.1;
   double color_border = 2.0;         ///< pixels this close to the image edge give no colour [px]
   double color_max_distance = 15.0;  ///< farther points keep the gray (few pixels) [m]
   /// Occlusion of a point to colour by a nearer static surface: absolute + relative * depth.
@@ -12658,7 +12701,7 @@ class CameraBranch {
     info_.vio_ran = true;
     T_CW_ = vio_.frame().T_CW();
     depth_view_ = &vio_.depth_map();
-    mask_view_ = &vio_.dynamic_mask();
+    if (s_.color_map) build_color_mask(dynamic_W);
   }
 
   /// Without the VIO: the same depth and mask at a given body pose, for colouring only.
@@ -12667,10 +12710,9 @@ class CameraBranch {
                       const DynamicRange& dynamic_W) {
     if (!have_current_) return;
     T_CW_ = (T_WB_at_image * T_imu_cam_).inverse();
-    mask_.build(camera_, T_CW_, dynamic_W);
+    build_color_mask(dynamic_W);
     depth_.build(camera_, T_CW_, static_W, s_.vio.depth_block);
     depth_view_ = &depth_;
-    mask_view_ = &mask_;
   }
 
   /// Colour of a static world point from this frame's image, unless it is hidden by a nearer
@@ -12697,6 +12739,14 @@ class CameraBranch {
   TimeNs image_stamp() const { return have_current_ ? current_.stamp_ns : 0; }
 
  private:
+  /// The colouring's own mask: the VIO's marks the pixel of each point, which suits a patch
+  /// footprint; colour needs the mover's whole outline at the image time (see DynamicMask).
+  template <class DynamicRange>
+  void build_color_mask(const DynamicRange& dynamic_W) {
+    mask_.build(camera_, T_CW_, dynamic_W, s_.color_mask_margin);
+    mask_view_ = &mask_;
+  }
+
   void recycle_front() {
     spare_.push_back(std::move(buffer_.front()));
     buffer_.pop_front();

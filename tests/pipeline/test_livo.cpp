@@ -126,12 +126,10 @@ TEST_CASE("the coloured map takes almost no colour from movers") {
                                << " from a mover (" << 100 * share << " %), ATE " << r.ate * 100
                                << " cm");
   REQUIRE(r.colored > 10000);
-  // The target is 1 %; measured 3.7 % (6.6 % before the output map's visibility
-  // filter took back the mover points the detector missed). What remains is mostly static
-  // points coloured next to a mover's outline, where no LiDAR point of the mover falls within
-  // the mask radius (beam gaps, the mover's motion between its points and the image), and
-  // mover points no later scan saw through: warn until it is met, fail on regression.
-  WARN(share < 0.01);
-  CHECK(share < 0.05);
+  // The target is 1 %; measured 0.58 % (92,976 points coloured). It was 3.7 % (133,599
+  // points) while the colouring used the VIO's mask, which marks only the pixel of each
+  // dynamic point: the mover's outline in the image lies up to a walking step of a sweep away
+  // from its points (see CameraBranchSettings::color_mask_margin).
+  CHECK(share < 0.01);
   CHECK(r.ate < 0.05);
 }

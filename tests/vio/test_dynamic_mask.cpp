@@ -123,6 +123,48 @@ TEST_CASE("dynamic mask: footprint counts equal brute force, cell mask and image
   CHECK_FALSE(mask.touches({330, 240}, 5));
 }
 
+TEST_CASE("dynamic mask with a margin: each point covers a square of that metric half-size") {
+  vio_test::Uniform uniform(23);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 60; ++i)
+    points.emplace_back(uniform(-2, 2), uniform(-1.5, 1.5), uniform(0.8, 8));
+  const double margin = 0.15;
+  DynamicMask mask;
+  mask.build(kCamera, Eigen::Isometry3d::Identity(), points, margin);
+  CHECK(mask.points() ==
+        static_cast<int>(projected_pixels(Eigen::Isometry3d::Identity(), points).size()));
+  // Brute force: the covers of pixel (x, y) are the points within their square's half-size,
+  // 400 px * margin / depth rounded up (the pinhole without distortion), clipped to the image.
+  auto covers = [&](int x, int y) {
+    int n = 0;
+    for (const auto& p : points) {
+      Eigen::Vector2d u = Eigen::Vector2d::Zero();
+      if (!kCamera.project(p, u)) continue;
+      const int px = static_cast<int>(std::lround(u.x())),
+                py = static_cast<int>(std::lround(u.y()));
+      if (px < 0 || py < 0 || px >= 640 || py >= 480) continue;
+      const int half = static_cast<int>(std::ceil(400.0 * margin / p.z() - 1e-9));
+      n += std::abs(x - px) <= half && std::abs(y - py) <= half;
+    }
+    return n;
+  };
+  for (int i = 0; i < 300; ++i) {
+    const int x = static_cast<int>(uniform(0, 640)), y = static_cast<int>(uniform(0, 480));
+    CHECK(mask.count_in(Eigen::Vector2d(x, y), 0.0) == covers(x, y));
+  }
+  // A point 2 m ahead covers 30 px to each side (400 * 0.15 / 2), and no more.
+  mask.build(kCamera, Eigen::Isometry3d::Identity(),
+             std::vector<Eigen::Vector3d>{Eigen::Vector3d(0, 0, 2)}, margin);
+  CHECK(mask.touches({350, 240}, 0.0));
+  CHECK(mask.touches({320, 270}, 0.0));
+  CHECK_FALSE(mask.touches({351, 240}, 0.0));
+  CHECK_FALSE(mask.touches({320, 209}, 0.0));
+  // Without a margin the same point marks its pixel only.
+  mask.build(kCamera, Eigen::Isometry3d::Identity(),
+             std::vector<Eigen::Vector3d>{Eigen::Vector3d(0, 0, 2)});
+  CHECK_FALSE(mask.touches({321, 240}, 0.0));
+}
+
 TEST_CASE("a mover's patches are kept out of the visual map and out of the update") {
   // Camera at the origin looking along world x (body = camera frame here).
   dlivo::vio::CameraFrame<Camera<RadTan>> frame;

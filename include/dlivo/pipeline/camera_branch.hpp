@@ -30,6 +30,10 @@ struct CameraBranchSettings {
   /// A map point takes no colour when a dynamic (or undecided) LiDAR point projects within
   /// this distance of its pixel: beams are ~10 px apart on a mover at 640 x 480 [px].
   double color_mask_radius = 8.0;
+  /// ... or within this distance beside a dynamic point, at the point's depth [m]: a mover's
+  /// points are taken 0.05-0.1 s before the image (the camera's sector of a 10 Hz sweep), in
+  /// which a walking pedestrian moves about 0.1 m.
+  double color_mask_margin = 0.1;
   double color_border = 2.0;         ///< pixels this close to the image edge give no colour [px]
   double color_max_distance = 15.0;  ///< farther points keep the gray (few pixels) [m]
   /// Occlusion of a point to colour by a nearer static surface: absolute + relative * depth.
@@ -115,7 +119,7 @@ class CameraBranch {
     info_.vio_ran = true;
     T_CW_ = vio_.frame().T_CW();
     depth_view_ = &vio_.depth_map();
-    mask_view_ = &vio_.dynamic_mask();
+    if (s_.color_map) build_color_mask(dynamic_W);
   }
 
   /// Without the VIO: the same depth and mask at a given body pose, for colouring only.
@@ -124,10 +128,9 @@ class CameraBranch {
                       const DynamicRange& dynamic_W) {
     if (!have_current_) return;
     T_CW_ = (T_WB_at_image * T_imu_cam_).inverse();
-    mask_.build(camera_, T_CW_, dynamic_W);
+    build_color_mask(dynamic_W);
     depth_.build(camera_, T_CW_, static_W, s_.vio.depth_block);
     depth_view_ = &depth_;
-    mask_view_ = &mask_;
   }
 
   /// Colour of a static world point from this frame's image, unless it is hidden by a nearer
@@ -154,6 +157,14 @@ class CameraBranch {
   TimeNs image_stamp() const { return have_current_ ? current_.stamp_ns : 0; }
 
  private:
+  /// The colouring's own mask: the VIO's marks the pixel of each point, which suits a patch
+  /// footprint; colour needs the mover's whole outline at the image time (see DynamicMask).
+  template <class DynamicRange>
+  void build_color_mask(const DynamicRange& dynamic_W) {
+    mask_.build(camera_, T_CW_, dynamic_W, s_.color_mask_margin);
+    mask_view_ = &mask_;
+  }
+
   void recycle_front() {
     spare_.push_back(std::move(buffer_.front()));
     buffer_.pop_front();

@@ -16,17 +16,23 @@
 
 namespace dlivo::vio {
 
-/// Counts of projected dynamic points per pixel and their summed-area table, so that "does
-/// any dynamic point fall inside this patch footprint" is four lookups for any footprint size
-/// (patches at coarse pyramid levels cover 2^l times more pixels). Buffers are reused.
+/// Counts of projected dynamic points per pixel (or of the squares they cover, see build())
+/// and their summed-area table, so that "does any dynamic point fall inside this patch
+/// footprint" is four lookups for any footprint size (patches at coarse pyramid levels cover
+/// 2^l times more pixels). Buffers are reused.
 class DynamicMask {
  public:
   /// Projects `points` (frame X, e.g. world or LiDAR) with `T_C_X` into the camera. Points
   /// behind the camera or outside the image are ignored.
+  /// With `margin` > 0 [m] each point covers the square of half-size `margin` around it
+  /// instead of its pixel (radius in pixels shrinking with depth): a mover's points were taken
+  /// up to a sweep before the image, so its outline in the image lies up to a walking step of
+  /// a sweep away from them, a metric offset whatever the depth.
   template <class CameraT, class PointRange>
-  void build(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const PointRange& points) {
+  void build(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const PointRange& points,
+             double margin = 0.0) {
     begin(camera.width(), camera.height());
-    for (const auto& point : points) add(camera, T_C_X, detail::position_of(point));
+    for (const auto& point : points) add(camera, T_C_X, detail::position_of(point), margin);
     finish();
   }
 
@@ -36,34 +42,58 @@ class DynamicMask {
     width_ = width;
     height_ = height;
     count_ = 0;
-    hits_.assign(static_cast<std::size_t>(width) * height, 0);
+    hits_.assign(static_cast<std::size_t>(width + 1) * (height + 1), 0);
     table_.resize(static_cast<std::size_t>(width + 1) * (height + 1));
   }
   template <class CameraT>
-  void add(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const Eigen::Vector3d& p_X) {
+  void add(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const Eigen::Vector3d& p_X,
+           double margin = 0.0) {
     using S = typename CameraT::Vector2::Scalar;
     typename CameraT::Vector2 u = CameraT::Vector2::Zero();
-    if (!camera.project((T_C_X * p_X).template cast<S>(), u)) return;
+    const Eigen::Vector3d p_C = T_C_X * p_X;
+    if (!camera.project(p_C.template cast<S>(), u)) return;
     const int x = static_cast<int>(std::lround(u.x())), y = static_cast<int>(std::lround(u.y()));
     if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
-    ++hits_[static_cast<std::size_t>(y) * width_ + x];
+    int half = 0;
+    if (margin > 0.0) {  // the pixel offset of a point `margin` beside it, at its depth
+      typename CameraT::Vector2 v = CameraT::Vector2::Zero();
+      const Eigen::Vector3d beside = p_C + Eigen::Vector3d(margin, 0.0, 0.0);
+      if (camera.project(beside.template cast<S>(), v))
+        half = static_cast<int>(std::ceil(std::min(static_cast<double>(std::max(width_, height_)),
+                                                   static_cast<double>((v - u).norm()))));
+    }
+    cover(std::max(0, x - half), std::max(0, y - half), std::min(width_ - 1, x + half),
+          std::min(height_ - 1, y + half));
     ++count_;
   }
   void finish() {
+    // hits_ holds the covers' corner marks: two prefix sums give each pixel's cover count,
+    // a third pass its summed-area table.
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * stride + x;
+        if (x > 0) hits_[i] += hits_[i - 1];
+      }
+    for (int y = 1; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * stride + x;
+        hits_[i] += hits_[i - stride];
+      }
     std::fill(table_.begin(), table_.begin() + static_cast<std::ptrdiff_t>(stride), 0);
     for (int y = 0; y < height_; ++y) {
       std::int32_t row_sum = 0;
       table_[(y + 1) * stride] = 0;
       for (int x = 0; x < width_; ++x) {
-        row_sum += hits_[static_cast<std::size_t>(y) * width_ + x];
+        row_sum += hits_[static_cast<std::size_t>(y) * stride + x];
         table_[(y + 1) * stride + x + 1] = table_[y * stride + x + 1] + row_sum;
       }
     }
   }
 
   /// Dynamic points projected inside the square |x - u.x| <= half_extent, |y - u.y| <=
-  /// half_extent (level-0 pixels, clipped to the image).
+  /// half_extent (level-0 pixels, clipped to the image); with a build() margin, the covers of
+  /// its pixels summed instead.
   int count_in(const Eigen::Vector2d& u, double half_extent) const {
     if (width_ == 0) return 0;
     const int x0 = std::max(0, static_cast<int>(std::ceil(u.x() - half_extent - 0.5)));
@@ -113,10 +143,19 @@ class DynamicMask {
   int points() const { return count_; }  ///< dynamic points that landed in the image
 
  private:
+  /// One more cover of the pixels [x0, x1] x [y0, y1], as corner marks (see finish()).
+  void cover(int x0, int y0, int x1, int y1) {
+    const std::size_t stride = static_cast<std::size_t>(width_) + 1;
+    hits_[static_cast<std::size_t>(y0) * stride + x0] += 1;
+    hits_[static_cast<std::size_t>(y0) * stride + x1 + 1] -= 1;
+    hits_[static_cast<std::size_t>(y1 + 1) * stride + x0] -= 1;
+    hits_[static_cast<std::size_t>(y1 + 1) * stride + x1 + 1] += 1;
+  }
+
   int width_ = 0;
   int height_ = 0;
   int count_ = 0;
-  std::vector<std::int32_t> hits_;   // per pixel
+  std::vector<std::int32_t> hits_;   // (width + 1) x (height + 1): covers per pixel
   std::vector<std::int32_t> table_;  // (width + 1) x (height + 1) summed-area table
 };
 
