@@ -9889,6 +9889,12 @@ struct EstimatorSettings {
   /// associations and to kept planes alike), so a poor prediction still finds its planes while
   /// the converged solution ignores wrong ones.
   double first_association_gate = 0.5;
+  /// The first map is built from a scan only when at least this share of its points may enter
+  /// the map (kRegisterAndMap); until then scans wait, on the IMU [0..1]. With the delayed
+  /// re-evaluation the first sweeps decide almost nothing (in a crowd, 92 of 32,768 points in
+  /// the third sweep): a map of a few planes would anchor the next update, and its few
+  /// residuals would pull it off by centimetres.
+  double min_first_map_share = 0.1;
   /// Static initialisation (imu::static_initialize); its window is the IMU span averaged
   /// before the first scan can be predicted [s]: longer gives a better gyro bias, shorter
   /// gives poses sooner (the filter refines the bias while the scans hold the rotation).
@@ -10041,6 +10047,12 @@ class EstimatorT {
   void restart(const std::string& reason);
   void propagate(TimeNs stamp, bool record);
   double clock(TimeNs t) const { return seconds_between(t0_, t); }
+  /// Whether `n` map points are enough to start the map with (min_first_map_share of the last
+  /// predicted scan; any non-empty set when the scan had no points).
+  bool enough_for_first_map(std::size_t n) const {
+    return n > 0 &&
+           static_cast<double>(n) >= s_.min_first_map_share * static_cast<double>(points_.size());
+  }
 
   Calibration calib_;
   Settings s_;
@@ -10398,7 +10410,7 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
     for (std::size_t j = 0; j < selected_.size(); ++j)
       if (selected_use_[j] == kRegisterAndMap)
         world_.push_back((T * points_[selected_[j]].p.cast<double>()).cast<float>());
-    map_.insert(world_, T.translation());
+    if (enough_for_first_map(world_.size())) map_.insert(world_, T.translation());
     res.map_initialised = !map_.empty();
     return res;
   }
@@ -10482,6 +10494,7 @@ Eigen::Isometry3d EstimatorT<State_>::motion_offset(TimeNs stamp) const {
 template <typename State_>
 void EstimatorT<State_>::insert(const std::vector<Eigen::Vector3f>& world_points) {
   if (scan_inconsistent_) return;  // placed with a pose the map disagreed with
+  if (map_.empty() && !enough_for_first_map(world_points.size())) return;
   map_.insert(world_points, filter_.state().template get<imu::Position>().vec());
 }
 
@@ -10490,6 +10503,7 @@ void EstimatorT<State_>::insert_update_points() {
   // A scan inconsistent with the map is placed with a doubtful pose: inserting it would
   // corrupt the map that a restart relies on.
   if (scan_inconsistent_) return;
+  if (map_.empty()) return;  // update() judged these points too few for the first map
   const Eigen::Isometry3d T = pose();
   world_.clear();
   for (std::size_t i = 0; i < update_points_.size(); ++i)

@@ -252,6 +252,42 @@ struct StaticRig {
 
 }  // namespace
 
+TEST_CASE("the first map waits for a scan of which enough points may enter the map") {
+  StaticRig rig;
+  dlivo::lio::Estimator est(rig.calib);
+  dlivo::lio::Prediction pred;
+  std::size_t next = 0;
+  // Every 40th point static (2.5 %), the rest undecided: no map yet, and neither the update's
+  // points nor a few late static points start one.
+  rig.feed(est, next, dlivo::s_to_ns(0.2));
+  const auto s1 = rig.scan(1);
+  REQUIRE(est.predict(s1, pred));
+  std::vector<std::uint8_t> mask(s1.points.size(), dlivo::lio::kRegisterOnly);
+  for (std::size_t i = 0; i < mask.size(); i += 40) mask[i] = dlivo::lio::kRegisterAndMap;
+  CHECK_FALSE(est.update(mask).map_initialised);
+  est.insert_update_points();
+  est.insert(std::vector<Eigen::Vector3f>(50, Eigen::Vector3f(2.0f, 0.0f, 0.0f)));
+  CHECK(est.map().empty());
+  // Half the points static: this scan is the map.
+  rig.feed(est, next, dlivo::s_to_ns(0.3));
+  const auto s2 = rig.scan(2);
+  REQUIRE(est.predict(s2, pred));
+  mask.assign(s2.points.size(), dlivo::lio::kRegisterOnly);
+  for (std::size_t i = 0; i < mask.size(); i += 2) mask[i] = dlivo::lio::kRegisterAndMap;
+  CHECK(est.update(mask).map_initialised);
+  CHECK_FALSE(est.map().empty());
+  // A share of 0 restores "any static point starts the map".
+  dlivo::lio::EstimatorSettings any;
+  any.min_first_map_share = 0.0;
+  dlivo::lio::Estimator eager(rig.calib, any);
+  next = 0;
+  rig.feed(eager, next, dlivo::s_to_ns(0.2));
+  REQUIRE(eager.predict(s1, pred));
+  mask.assign(s1.points.size(), dlivo::lio::kRegisterOnly);
+  for (std::size_t i = 0; i < mask.size(); i += 40) mask[i] = dlivo::lio::kRegisterAndMap;
+  CHECK(eager.update(mask).map_initialised);
+}
+
 TEST_CASE("the estimator waits for the IMU, survives empty and tiny scans and reports IMU gaps") {
   StaticRig rig;
   dlivo::lio::Estimator est(rig.calib);

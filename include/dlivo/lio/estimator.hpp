@@ -58,6 +58,12 @@ struct EstimatorSettings {
   /// associations and to kept planes alike), so a poor prediction still finds its planes while
   /// the converged solution ignores wrong ones.
   double first_association_gate = 0.5;
+  /// The first map is built from a scan only when at least this share of its points may enter
+  /// the map (kRegisterAndMap); until then scans wait, on the IMU [0..1]. With the delayed
+  /// re-evaluation the first sweeps decide almost nothing (in a crowd, 92 of 32,768 points in
+  /// the third sweep): a map of a few planes would anchor the next update, and its few
+  /// residuals would pull it off by centimetres.
+  double min_first_map_share = 0.1;
   /// Static initialisation (imu::static_initialize); its window is the IMU span averaged
   /// before the first scan can be predicted [s]: longer gives a better gyro bias, shorter
   /// gives poses sooner (the filter refines the bias while the scans hold the rotation).
@@ -210,6 +216,12 @@ class EstimatorT {
   void restart(const std::string& reason);
   void propagate(TimeNs stamp, bool record);
   double clock(TimeNs t) const { return seconds_between(t0_, t); }
+  /// Whether `n` map points are enough to start the map with (min_first_map_share of the last
+  /// predicted scan; any non-empty set when the scan had no points).
+  bool enough_for_first_map(std::size_t n) const {
+    return n > 0 &&
+           static_cast<double>(n) >= s_.min_first_map_share * static_cast<double>(points_.size());
+  }
 
   Calibration calib_;
   Settings s_;

@@ -318,7 +318,7 @@ UpdateResult EstimatorT<State_>::update(const std::vector<std::uint8_t>& use_mas
     for (std::size_t j = 0; j < selected_.size(); ++j)
       if (selected_use_[j] == kRegisterAndMap)
         world_.push_back((T * points_[selected_[j]].p.cast<double>()).cast<float>());
-    map_.insert(world_, T.translation());
+    if (enough_for_first_map(world_.size())) map_.insert(world_, T.translation());
     res.map_initialised = !map_.empty();
     return res;
   }
@@ -402,6 +402,7 @@ Eigen::Isometry3d EstimatorT<State_>::motion_offset(TimeNs stamp) const {
 template <typename State_>
 void EstimatorT<State_>::insert(const std::vector<Eigen::Vector3f>& world_points) {
   if (scan_inconsistent_) return;  // placed with a pose the map disagreed with
+  if (map_.empty() && !enough_for_first_map(world_points.size())) return;
   map_.insert(world_points, filter_.state().template get<imu::Position>().vec());
 }
 
@@ -410,6 +411,7 @@ void EstimatorT<State_>::insert_update_points() {
   // A scan inconsistent with the map is placed with a doubtful pose: inserting it would
   // corrupt the map that a restart relies on.
   if (scan_inconsistent_) return;
+  if (map_.empty()) return;  // update() judged these points too few for the first map
   const Eigen::Isometry3d T = pose();
   world_.clear();
   for (std::size_t i = 0; i < update_points_.size(); ++i)
