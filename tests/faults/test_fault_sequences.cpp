@@ -26,7 +26,7 @@ TEST_CASE("faults: the fault-free baseline warns of nothing") {
   report("baseline", r);
   CHECK(r.warnings.empty());
   CHECK(r.restarts == 0);
-  CHECK(r.ate < 0.006);  // measured 0.0019 m
+  CHECK(r.ate < 0.0046);  // measured 0.0015 m
 }
 
 TEST_CASE("faults: a 2 s LiDAR dropout is carried on the IMU") {
@@ -36,7 +36,7 @@ TEST_CASE("faults: a 2 s LiDAR dropout is carried on the IMU") {
   report("lidar dropout", r);
   CHECK(warns(r, "LiDAR dropout"));
   CHECK(r.health.estimator.longest_lidar_gap == doctest::Approx(2.0).epsilon(0.06));
-  CHECK(r.ate < 0.035);  // measured 0.0117 m (max error 0.051 m)
+  CHECK(r.ate < 0.0052);  // measured 0.0017 m (max error 0.0035 m)
 }
 
 TEST_CASE("faults: a 0.5 s IMU gap") {
@@ -46,7 +46,7 @@ TEST_CASE("faults: a 0.5 s IMU gap") {
   report("imu gap", r);
   CHECK(warns(r, "IMU gap"));
   CHECK(r.health.estimator.longest_imu_gap == doctest::Approx(0.5).epsilon(0.02));
-  CHECK(r.ate < 0.062);  // measured 0.0206 m (max error 0.086 m)
+  CHECK(r.ate < 0.062);  // measured 0.0206 m (max error 0.087 m)
 }
 
 TEST_CASE("faults: duplicated and out-of-order IMU and scan stamps") {
@@ -57,7 +57,7 @@ TEST_CASE("faults: duplicated and out-of-order IMU and scan stamps") {
   report("disorder", r);
   CHECK(warns(r, "IMU samples rejected"));
   CHECK(warns(r, "scans rejected"));
-  CHECK(r.ate < 0.0061);  // measured 0.0020 m
+  CHECK(r.ate < 0.005);  // measured 0.0017 m
 }
 
 TEST_CASE("faults: empty scans") {
@@ -67,7 +67,7 @@ TEST_CASE("faults: empty scans") {
   report("empty scans", r);
   CHECK(warns(r, "empty scans"));
   CHECK(r.health.estimator.empty_scans == 5);
-  CHECK(r.ate < 0.0064);  // measured 0.0021 m
+  CHECK(r.ate < 0.0051);  // measured 0.0017 m
 }
 
 TEST_CASE("faults: NaN and Inf points") {
@@ -76,7 +76,7 @@ TEST_CASE("faults: NaN and Inf points") {
   const FaultRun r = run_faulty(short_spec(6.0), f);
   report("nan points", r);
   CHECK(warns(r, "non-finite"));
-  CHECK(r.ate < 0.0056);  // measured 0.0019 m
+  CHECK(r.ate < 0.0047);  // measured 0.0015 m
 }
 
 // dlivo_sim --crowd: pedestrians crossing close in front; with the OS1-32's 360 degrees they
@@ -88,7 +88,7 @@ TEST_CASE("faults: movers crowd the view (dlivo_sim --crowd)") {
   report("crowd", r);
   CHECK(r.peak_true_dynamic_share > 0.2);  // the scenario is the crowded one (0.26)
   CHECK(warns(r, "crowded scans"));
-  CHECK(r.ate < 0.0062);  // measured 0.0020 m
+  CHECK(r.ate < 0.0049);  // measured 0.0016 m
 }
 
 // dlivo_sim --dense-crowd: a one-way stream of pedestrians all around the sensor, most of every
@@ -101,7 +101,7 @@ TEST_CASE("faults: movers cover most of the view (dlivo_sim --dense-crowd)") {
   CHECK(r.peak_true_dynamic_share > 0.5);  // the scenario is the dense one
   CHECK(warns(r, "crowded scans"));
   CHECK(r.restarts == 0);
-  CHECK(r.ate < 0.0125);  // measured 0.0042 m (max error 0.023 m)
+  CHECK(r.ate < 0.0087);  // measured 0.0029 m (max error 0.0058 m)
 }
 
 TEST_CASE("faults: a long rest after walking") {
@@ -110,7 +110,7 @@ TEST_CASE("faults: a long rest after walking") {
   const FaultRun r = run_faulty(spec, {});
   report("rest", r);
   CHECK(warns(r, "at rest"));
-  CHECK(r.ate < 0.0047);  // measured 0.0016 m
+  CHECK(r.ate < 0.004);  // measured 0.0013 m
 }
 
 TEST_CASE("faults: a sudden fast rotation") {
@@ -119,7 +119,7 @@ TEST_CASE("faults: a sudden fast rotation") {
   const FaultRun r = run_faulty(spec, {});
   report("spin", r);
   CHECK(warns(r, "fast rotation"));
-  CHECK(r.ate < 0.0055);  // measured 0.0018 m
+  CHECK(r.ate < 0.0043);  // measured 0.0014 m
 }
 
 TEST_CASE("faults: a camera that stops") {
@@ -128,5 +128,5 @@ TEST_CASE("faults: a camera that stops") {
   const FaultRun r = run_faulty(short_spec(5.0, true), f);
   report("camera stop", r);
   CHECK(warns(r, "camera gap"));
-  CHECK(r.ate < 0.0054);  // measured 0.0018 m
+  CHECK(r.ate < 0.0045);  // measured 0.0015 m
 }
