@@ -42,8 +42,10 @@ class DynamicMask {
     width_ = width;
     height_ = height;
     count_ = 0;
-    hits_.assign(static_cast<std::size_t>(width + 1) * (height + 1), 0);
+    hits_.assign(static_cast<std::size_t>(width) * height, 0);
     table_.resize(static_cast<std::size_t>(width + 1) * (height + 1));
+    if (any_cover_) std::fill(covers_.begin(), covers_.end(), 0);
+    any_cover_ = false;
   }
   template <class CameraT>
   void add(const CameraT& camera, const Eigen::Isometry3d& T_C_X, const Eigen::Vector3d& p_X,
@@ -54,39 +56,45 @@ class DynamicMask {
     if (!camera.project(p_C.template cast<S>(), u)) return;
     const int x = static_cast<int>(std::lround(u.x())), y = static_cast<int>(std::lround(u.y()));
     if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
-    int half = 0;
-    if (margin > 0.0) {  // the pixel offset of a point `margin` beside it, at its depth
-      typename CameraT::Vector2 v = CameraT::Vector2::Zero();
-      const Eigen::Vector3d beside = p_C + Eigen::Vector3d(margin, 0.0, 0.0);
-      if (camera.project(beside.template cast<S>(), v))
-        half = static_cast<int>(std::ceil(std::min(static_cast<double>(std::max(width_, height_)),
-                                                   static_cast<double>((v - u).norm()))));
+    ++count_;
+    if (!(margin > 0.0)) {
+      ++hits_[static_cast<std::size_t>(y) * width_ + x];
+      return;
     }
+    // The pixel offset of a point `margin` beside it, at its depth.
+    int half = 0;
+    typename CameraT::Vector2 v = CameraT::Vector2::Zero();
+    const Eigen::Vector3d beside = p_C + Eigen::Vector3d(margin, 0.0, 0.0);
+    if (camera.project(beside.template cast<S>(), v))
+      half = static_cast<int>(std::ceil(std::min(static_cast<double>(std::max(width_, height_)),
+                                                 static_cast<double>((v - u).norm()))));
     cover(std::max(0, x - half), std::max(0, y - half), std::min(width_ - 1, x + half),
           std::min(height_ - 1, y + half));
-    ++count_;
   }
   void finish() {
-    // hits_ holds the covers' corner marks: two prefix sums give each pixel's cover count,
-    // a third pass its summed-area table.
+    // One pass: the covers' corner marks summed along the row (run) and down the column
+    // (column_) give each pixel's cover count, added to its point count; row_sum and the row
+    // above give the summed-area table.
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
-    for (int y = 0; y < height_; ++y)
-      for (int x = 0; x < width_; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * stride + x;
-        if (x > 0) hits_[i] += hits_[i - 1];
-      }
-    for (int y = 1; y < height_; ++y)
-      for (int x = 0; x < width_; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * stride + x;
-        hits_[i] += hits_[i - stride];
-      }
     std::fill(table_.begin(), table_.begin() + static_cast<std::ptrdiff_t>(stride), 0);
+    if (any_cover_) column_.assign(static_cast<std::size_t>(width_), 0);
     for (int y = 0; y < height_; ++y) {
-      std::int32_t row_sum = 0;
-      table_[(y + 1) * stride] = 0;
+      const std::int32_t* hits = hits_.data() + static_cast<std::size_t>(y) * width_;
+      const std::int32_t* marks =
+          any_cover_ ? covers_.data() + static_cast<std::size_t>(y) * stride : nullptr;
+      std::int32_t* row = table_.data() + static_cast<std::size_t>(y + 1) * stride;
+      const std::int32_t* above = row - stride;
+      std::int32_t row_sum = 0, run = 0;
+      row[0] = 0;
       for (int x = 0; x < width_; ++x) {
-        row_sum += hits_[static_cast<std::size_t>(y) * stride + x];
-        table_[(y + 1) * stride + x + 1] = table_[y * stride + x + 1] + row_sum;
+        std::int32_t n = hits[x];
+        if (marks != nullptr) {
+          run += marks[x];
+          column_[static_cast<std::size_t>(x)] += run;
+          n += column_[static_cast<std::size_t>(x)];
+        }
+        row_sum += n;
+        row[x + 1] = above[x + 1] + row_sum;
       }
     }
   }
@@ -146,17 +154,22 @@ class DynamicMask {
   /// One more cover of the pixels [x0, x1] x [y0, y1], as corner marks (see finish()).
   void cover(int x0, int y0, int x1, int y1) {
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
-    hits_[static_cast<std::size_t>(y0) * stride + x0] += 1;
-    hits_[static_cast<std::size_t>(y0) * stride + x1 + 1] -= 1;
-    hits_[static_cast<std::size_t>(y1 + 1) * stride + x0] -= 1;
-    hits_[static_cast<std::size_t>(y1 + 1) * stride + x1 + 1] += 1;
+    covers_.resize(stride * static_cast<std::size_t>(height_ + 1), 0);
+    any_cover_ = true;
+    covers_[static_cast<std::size_t>(y0) * stride + x0] += 1;
+    covers_[static_cast<std::size_t>(y0) * stride + x1 + 1] -= 1;
+    covers_[static_cast<std::size_t>(y1 + 1) * stride + x0] -= 1;
+    covers_[static_cast<std::size_t>(y1 + 1) * stride + x1 + 1] += 1;
   }
 
   int width_ = 0;
   int height_ = 0;
   int count_ = 0;
-  std::vector<std::int32_t> hits_;   // (width + 1) x (height + 1): covers per pixel
-  std::vector<std::int32_t> table_;  // (width + 1) x (height + 1) summed-area table
+  bool any_cover_ = false;
+  std::vector<std::int32_t> hits_;    // per pixel: points without a margin
+  std::vector<std::int32_t> covers_;  // (width + 1) x (height + 1): corner marks of the covers
+  std::vector<std::int32_t> column_;  // per column: cover counts of the current row
+  std::vector<std::int32_t> table_;   // (width + 1) x (height + 1) summed-area table
 };
 
 }  // namespace dlivo::vio
