@@ -65,13 +65,6 @@ dlivo::io::PcdTimeOptions time_options(const Options& o) {
   return t;
 }
 
-/// Feeds the IMU samples up to `until` (inclusive) to the pipeline.
-template <typename PipelineT>
-void feed_imu(PipelineT& pipeline, const std::vector<dlivo::ImuSample>& imu, std::size_t& next,
-              dlivo::TimeNs until) {
-  while (next < imu.size() && imu[next].stamp_ns <= until) pipeline.add_imu(imu[next++]);
-}
-
 dlivo::TimeNs image_stamp_of(const dlivo::io::SequenceReader& reader, std::size_t i) {
   return reader.camera_index()[i].stamp_ns;
 }
@@ -97,15 +90,35 @@ int list_topics(const std::filesystem::path& bag) {
 }
 #endif
 
-/// Feeds the images stamped up to `until` (inclusive) to the pipeline.
+/// Where the feeding stands: the next IMU sample and image to hand to the pipeline.
+struct FeedCursor {
+  std::size_t imu = 0, image = 0;
+};
+
+/// Feeds the IMU samples stamped up to `imu_until` and the images up to `image_until`
+/// (inclusive) in time order: in a LiDAR dropout the pipeline uses each image on the IMU that
+/// reaches it (camera-only frames), so neither may run ahead. Image decoding counts as reading.
 template <typename Reader, typename PipelineT>
-void feed_images(Reader& reader, PipelineT& pipeline, std::size_t& next, dlivo::TimeNs until) {
-  if (!reader.has_camera()) return;
-  while (next < reader.num_images() && image_stamp_of(reader, next) <= until) {
-    dlivo::Image image = reader.load_image(next);
-    image.stamp_ns = image_stamp_of(reader, next);
-    pipeline.add_image(image);
-    ++next;
+void feed_until(Reader& reader, PipelineT& pipeline, FeedCursor& next, dlivo::TimeNs imu_until,
+                dlivo::TimeNs image_until, dlivo::pipeline::FrameTiming& io_timing) {
+  const std::vector<dlivo::ImuSample>& imu = reader.imu();
+  const std::size_t images = reader.has_camera() ? reader.num_images() : 0;
+  while (true) {
+    const bool imu_left = next.imu < imu.size() && imu[next.imu].stamp_ns <= imu_until;
+    const bool image_left =
+        next.image < images && image_stamp_of(reader, next.image) <= image_until;
+    if (!imu_left && !image_left) return;
+    if (image_left && (!imu_left || image_stamp_of(reader, next.image) <= imu[next.imu].stamp_ns)) {
+      dlivo::Image image;
+      {
+        dlivo::pipeline::ScopedStage stage(io_timing, dlivo::pipeline::Stage::kRead);
+        image = reader.load_image(next.image);
+      }
+      image.stamp_ns = image_stamp_of(reader, next.image++);
+      pipeline.add_image(image);
+    } else {
+      pipeline.add_imu(imu[next.imu++]);
+    }
   }
 }
 
@@ -145,7 +158,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   dlivo_run::ProgressBar progress(scans, !o.quiet);
   dlivo_run::install_stop_handlers();
 
-  std::size_t next_imu = 0, next_image = 0;
+  FeedCursor next;
   const dlivo::TimeNs image_tolerance = dlivo::s_to_ns(settings.camera.image_time_tolerance);
   dlivo_run::MapPreview preview;
   dlivo::LidarScan scan;
@@ -155,10 +168,9 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
     {
       dlivo::pipeline::ScopedStage stage(io_timing, Stage::kRead);
       reader.load_scan(i, scan, &info);
-      feed_images(reader, pipeline, next_image, scan.end_ns + image_tolerance);
     }
     summary.note_scan_info(reader.scan_path(i), info);
-    feed_imu(pipeline, reader.imu(), next_imu, scan.end_ns);
+    feed_until(reader, pipeline, next, scan.end_ns, scan.end_ns + image_tolerance, io_timing);
     const dlivo::pipeline::FrameResult& frame = pipeline.process(scan);
     dlivo::pipeline::FrameTiming timing = frame.timing;
     timing[Stage::kRead] = io_timing[Stage::kRead];

@@ -45,6 +45,7 @@ class RunOutputs {
   /// Writes one finished frame; `timing` includes the tool's own read and write stages.
   void write_frame(const dlivo::pipeline::FrameResult& frame,
                    const dlivo::pipeline::FrameTiming& timing) {
+    for (const dlivo::StampedPose& p : frame.gap_poses) trajectory_.append(p);
     if (frame.has_pose) trajectory_.append(frame.pose);
     apply_late_labels(frame.late_labels);
     recent_.push_back({frame.scan_id, frame.start_ns, frame.labels});
@@ -62,6 +63,7 @@ class RunOutputs {
   /// What the pipeline's finish() decides after the last frame: late labels and the last
   /// output-map points.
   void write_final(const dlivo::pipeline::FrameResult& last) {
+    for (const dlivo::StampedPose& p : last.gap_poses) trajectory_.append(p);
     apply_late_labels(last.late_labels);
     for (const auto& p : last.new_map_points) map_.append(p.p, p.rgb);
     map_.flush();

@@ -189,6 +189,8 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"last_divergence", h.last_divergence},
       {"camera_gaps", health.camera_gaps},
       {"longest_camera_gap_s", health.longest_camera_gap},
+      {"camera_only_frames", health.camera_only_frames},
+      {"camera_only_updates", health.camera_only_updates},
       {"peak_rss_mib", peak_rss_mib_},
       // The output map's voxel keys: the one structure that grows with the mapped surface.
       {"output_map_index_mib",

@@ -10001,14 +10001,20 @@ class EstimatorT {
   /// Propagates on IMU only up to `stamp` (LiDAR dropout); no-op before initialisation.
   void propagate_to(TimeNs stamp);
 
+  /// Propagates to `stamp` for a measurement without a scan (a camera frame in a LiDAR
+  /// dropout): update_with() then updates the state at that time, update() does nothing.
+  /// False, and the state untouched, before initialisation, when the state is already at or
+  /// past `stamp`, or when the buffered IMU does not reach it.
+  bool predict_to(TimeNs stamp);
+
   /// A further iterated update at the current state time with other measurement models
   /// (filter::Ieskf's model interface), after update(): the VIO runs here, sequentially after
   /// the LIO, the LIO posterior being its prior. At most `max_iterations` linearisations, at
   /// least `min_iterations` (see filter::Ieskf::update_iterations). Not updated (report.updated
-  /// false) before initialisation or without a predicted scan.
+  /// false) before initialisation or without a predicted scan or predict_to() step.
   template <typename... Models>
   filter::UpdateReport update_with(int max_iterations, int min_iterations, Models&&... models) {
-    if (!initialised_ || !have_scan_) return {};
+    if (!initialised_ || !have_step_) return {};
     return filter_.update_iterations(max_iterations, min_iterations, models...);
   }
 
@@ -10066,6 +10072,7 @@ class EstimatorT {
   EstimatorHealth health_;
 
   bool have_t0_ = false, initialised_ = false, have_scan_ = false;
+  bool have_step_ = false;  ///< a predicted scan or predict_to() step: update_with() may run
   TimeNs t0_ = 0, t_state_ = 0;
   std::vector<std::uint32_t> valid_, selected_, down_;
   std::vector<lidar::UndistortedPoint> points_;
@@ -10343,13 +10350,24 @@ void EstimatorT<State_>::propagate_to(TimeNs stamp) {
 }
 
 template <typename State_>
+bool EstimatorT<State_>::predict_to(TimeNs stamp) {
+  if (!initialised_ || stamp <= t_state_ || imu_.empty() || imu_.back().stamp_ns < stamp)
+    return false;
+  have_scan_ = false;
+  propagate(stamp, false);
+  check_health();
+  have_step_ = true;
+  return true;
+}
+
+template <typename State_>
 bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
   DLIVO_ENSURE(scan.end_ns >= scan.start_ns, "lio::Estimator::predict: scan ends before it starts");
   if (!have_t0_) {
     t0_ = scan.start_ns;
     have_t0_ = true;
   }
-  have_scan_ = false;
+  have_scan_ = have_step_ = false;
   if (!note_scan(scan)) return false;
   if (!initialised_ && !try_initialise(scan)) return false;
   if (imu_.empty() || imu_.back().stamp_ns < scan.end_ns) ++health_.imu_lagging_scans;
@@ -10363,7 +10381,7 @@ bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
   lidar::undistort(scan, valid_, clock(scan.start_ns), history_.samples(), out.T_WB,
                    calib_.lidar.T_imu_lidar, points_);
   out.points = points_;
-  have_scan_ = true;
+  have_scan_ = have_step_ = true;
   return true;
 }
 
@@ -10738,6 +10756,7 @@ class ColoredMap {
 // update of the frame, and the colours of the static map points taken from the same image.
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <deque>
@@ -12717,6 +12736,34 @@ class CameraBranch {
     return &current_;
   }
 
+  /// An image no scan will take (a LiDAR dropout): the first buffered one stamped in
+  /// (after, until], made the current image, the older buffered ones dropped. Null, and the
+  /// buffer untouched, when there is none.
+  const Image* take_gap_image(TimeNs after, TimeNs until) {
+    const auto it = std::find_if(buffer_.begin(), buffer_.end(),
+                                 [after](const Image& im) { return im.stamp_ns > after; });
+    if (it == buffer_.end() || it->stamp_ns > until) return nullptr;
+    for (auto older = std::distance(buffer_.begin(), it); older > 0; --older) recycle_front();
+    if (have_current_) spare_.push_back(std::move(current_));
+    current_ = std::move(buffer_.front());
+    buffer_.pop_front();
+    have_current_ = true;
+    depth_view_ = nullptr;  // gap frames colour nothing: the map grows from scans only
+    mask_view_ = nullptr;
+    return &current_;
+  }
+
+  /// The VIO of a gap image (take_gap_image) at the estimator's state, which predict_to()
+  /// moved to the image stamp: no scan gives depth, masks movers or adds map points, so the
+  /// update leans on the visual map alone, behind its robust weights and step gates.
+  template <class Estimator>
+  const vio::VioFrameStats& run_vio_alone(Estimator& estimator) {
+    DLIVO_ENSURE(have_current_, "CameraBranch::run_vio_alone: no gap image taken");
+    no_points_.clear();
+    return vio_.process(current_, T_imu_cam_, estimator, no_points_, no_points_,
+                        [](std::size_t) { return vio::SurfaceHint{}; });
+  }
+
   /// The VIO update of the frame (`T_B_C_offset`: body motion from the state time to the image
   /// stamp), then the colouring pose. Ranges as vio::VioStage::process.
   template <class Estimator, class StaticRange, class DynamicRange, class SurfaceOf>
@@ -12793,6 +12840,7 @@ class CameraBranch {
   const vio::DepthMap* depth_view_ = nullptr;
   const vio::DynamicMask* mask_view_ = nullptr;
   CameraFrameInfo info_;
+  std::vector<Eigen::Vector3f> no_points_;
 };
 
 }  // namespace dlivo::pipeline
@@ -12915,6 +12963,9 @@ struct FrameResult {
   /// The estimator judged this scan inconsistent with its map (lio::DivergenceSettings).
   bool inconsistent = false;
   bool restarted = false;  ///< the filter was declared diverged and restarted this frame
+  /// Camera-only frames since the previous scan (images in a LiDAR dropout), in time order:
+  /// T_WB at each image stamp, before this scan's pose in the trajectory.
+  std::vector<StampedPose> gap_poses;
 };
 
 /// Faults seen so far in a run: the estimator's, and the camera's silences.
@@ -12922,6 +12973,10 @@ struct PipelineHealth {
   lio::EstimatorHealth estimator;
   int camera_gaps = 0;              ///< times no image came for longer than max_camera_gap
   double longest_camera_gap = 0.0;  ///< [s], up to the last scan (a stopped camera grows it)
+  /// Images used without a scan (LiDAR dropouts), and of those the ones whose photometric
+  /// update changed the state.
+  int camera_only_frames = 0;
+  int camera_only_updates = 0;
   /// Scans of which more than PipelineSettings::crowded_share of the valid points were
   /// labelled dynamic: less static scene left for the odometry.
   int crowded_scans = 0;
@@ -12943,6 +12998,13 @@ inline std::vector<std::string> health_warnings(const PipelineHealth& h) {
   }
   if (h.longest_rest > h.long_rest) {
     std::snprintf(buf, sizeof buf, "the sensor was at rest for %.1f s", h.longest_rest);
+    w.emplace_back(buf);
+  }
+  if (h.camera_only_frames > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "%d images without a scan (LiDAR dropout): the camera updated the state "
+                  "from %d of them",
+                  h.camera_only_frames, h.camera_only_updates);
     w.emplace_back(buf);
   }
   if (h.camera_gaps > 0) {
@@ -13032,7 +13094,8 @@ class KnownPoses {
 //
 // Pose sources: the estimator (IMU + LiDAR odometry), or known poses (map cleaning with a
 // given trajectory; then IMU and camera may be absent). Feed IMU samples and images before the
-// scans they cover (add_imu, add_image); process() one scan at a time in time order.
+// scans they cover, merged by stamp (add_imu, add_image); process() one scan at a time in
+// time order.
 //
 // Camera frames are used at scan ends: the image of a scan is the latest one stamped within
 // [scan start, scan end + tolerance], and its camera pose is the scan-end state composed with
@@ -13041,6 +13104,10 @@ class KnownPoses {
 // every image; for a camera triggered at scan ends (our generator, most LIVO rigs) the
 // offset is zero, and within a scan it is the IMU's short-term motion, accurate to well
 // below a pixel over 100 ms.
+//
+// In a LiDAR dropout the images no scan takes become camera-only frames: the IMU predicts the
+// state to each image and the VIO updates it from the visual map alone (no depth, mask or new
+// map points without a scan); their poses reach the caller with the next scan (gap_poses).
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -13048,6 +13115,7 @@ class KnownPoses {
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <type_traits>
@@ -13737,6 +13805,10 @@ struct PipelineSettings {
   /// static map and fall out of the update at its plane-fit and residual gates.
   bool lio_uses_pending = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
+  /// Images that no scan takes (a LiDAR dropout) are camera-only frames: the IMU predicts
+  /// the state to each one and the VIO updates it, and its pose joins the trajectory (with
+  /// vio on). false (ablation): the same frames and poses on the IMU prediction alone.
+  bool vio_in_dropouts = true;
   /// With a camera in the calibration, longer stretches without an image are reported [s].
   double max_camera_gap = 0.5;
   /// Scans with a larger share of valid points labelled dynamic are reported [0..1]: an
@@ -13828,9 +13900,15 @@ class Pipeline {
     }
   }
 
-  /// IMU samples in time order; ignored with known poses.
+  /// IMU samples in time order, interleaved with the images by stamp (in a LiDAR dropout each
+  /// image is used on the IMU that reaches it); ignored with known poses.
   void add_imu(const ImuSample& sample) {
-    if (estimator_) estimator_->add_imu(sample);
+    if (!estimator_) return;
+    // An image the IMU has passed by more than a LiDAR dropout's length (max_lidar_gap) has
+    // no scan coming: used now, so that a long dropout needs only a few buffered images.
+    if (camera_ && settings_.vio)
+      run_gap_images(sample.stamp_ns - s_to_ns(settings_.lio.max_lidar_gap));
+    estimator_->add_imu(sample);
   }
 
   /// Images in time order, before the scan they belong to (see the top of this file); ignored
@@ -13841,6 +13919,7 @@ class Pipeline {
 
   /// Process one scan; the result stays valid until the next call.
   const FrameResult& process(const LidarScan& scan) {
+    if (estimator_ && camera_ && settings_.vio) run_gap_images(scan.start_ns - 1);
     begin_frame(scan);
     const bool placed = known_poses_ ? place_with_known_poses(scan) : place_with_estimator(scan);
     if (placed) {
@@ -13852,6 +13931,7 @@ class Pipeline {
     result_.counts.valid = world_.size();
     note_health(scan);
     ++next_scan_id_;
+    last_scan_end_ = last_scan_end_ ? std::max(*last_scan_end_, scan.end_ns) : scan.end_ns;
     return result_;
   }
 
@@ -13864,11 +13944,15 @@ class Pipeline {
 
   /// End of a run: points still pending are discarded; their late labels are returned, and
   /// the output-map points still waiting for the visibility test are decided (the kept ones
-  /// in new_map_points, counted in counts).
+  /// in new_map_points, counted in counts). Images after the last scan that the IMU reaches
+  /// are camera-only frames (gap_poses): no scan will take them now.
   const FrameResult& finish() {
     result_.late_labels.clear();
     result_.new_map_points.clear();
     result_.counts = {};
+    if (estimator_ && camera_ && settings_.vio) run_gap_images(std::numeric_limits<TimeNs>::max());
+    result_.gap_poses.swap(gap_poses_);
+    gap_poses_.clear();
     late_static_.clear();
     if (settings_.dynamic) {
       detector_.flush();
@@ -13954,11 +14038,14 @@ class Pipeline {
     result_.labels.assign(scan.points.size(), static_cast<std::uint8_t>(PointLabel::kUnknown));
     result_.new_map_points.clear();
     result_.late_labels.clear();
-    result_.timing = {};
+    result_.timing = gap_timing_;  // the camera-only frames before this scan
+    gap_timing_ = {};
     result_.counts = {};
     result_.inconsistent = false;
     result_.restarted = false;
     result_.camera = CameraFrameInfo{};  // a scan that gets no pose uses no image either
+    result_.gap_poses.swap(gap_poses_);
+    gap_poses_.clear();
     world_.clear();
     times_.clear();
     intensity_.clear();
@@ -14089,6 +14176,24 @@ class Pipeline {
       }
     }
     result_.camera = camera_->info();
+  }
+
+  /// Camera-only frames: each buffered image stamped after the last scan's window and up to
+  /// `until`, which no scan will take, is predicted to on the IMU and updated by the VIO
+  /// alone; its pose waits for the next frame result.
+  void run_gap_images(TimeNs until) {
+    if (!last_scan_end_) return;
+    const TimeNs after = *last_scan_end_ + s_to_ns(settings_.camera.image_time_tolerance);
+    while (const Image* image = camera_->take_gap_image(after, until)) {
+      const TimeNs stamp = image->stamp_ns;
+      if (!estimator_->predict_to(stamp)) continue;  // not initialised, or the IMU lags
+      ScopedStage stage(gap_timing_, Stage::kVio);
+      ++run_health_.camera_only_frames;
+      if (settings_.vio_in_dropouts && camera_->run_vio_alone(*estimator_).updated)
+        ++run_health_.camera_only_updates;
+      const Eigen::Isometry3d T = estimator_->pose();
+      gap_poses_.push_back({stamp, Eigen::Quaterniond(T.linear()), T.translation()});
+    }
   }
 
   /// The long-term map's plane at p (normal zero when it is not a plane there).
@@ -14295,6 +14400,9 @@ class Pipeline {
   bool map_built_this_frame_ = false;
   PipelineHealth run_health_;
   std::optional<TimeNs> last_image_ns_;
+  std::optional<TimeNs> last_scan_end_;  ///< latest end of a processed scan
+  std::vector<StampedPose> gap_poses_;   ///< camera-only frames since the last result
+  FrameTiming gap_timing_;               ///< their VIO time, reported with the next frame
   bool in_camera_gap_ = false;
   int restarts_seen_ = 0;
   std::optional<TimeNs> last_pose_ns_;
@@ -14492,15 +14600,23 @@ class Stream {
     }
   }
 
-  // Feeds the pipeline every IMU sample and image stamped up to t, in time order.
+  // Feeds the pipeline every IMU sample and image stamped up to t, merged in time order (an
+  // image before the samples after it: in a LiDAR dropout the pipeline uses it on them).
   void release_until(TimeNs t) {
     std::size_t used = 0;
-    while (used < imu_.size() && imu_[used].stamp_ns <= t) pipeline_.add_imu(imu_[used++]);
-    imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(used));
-    while (images_.live > 0 && images_.items.front().stamp_ns <= t) {
-      pipeline_.add_image(images_.items.front());
-      pop_front(images_);
+    while (true) {
+      const bool imu_left = used < imu_.size() && imu_[used].stamp_ns <= t;
+      const bool image_left = images_.live > 0 && images_.items.front().stamp_ns <= t;
+      if (image_left && (!imu_left || images_.items.front().stamp_ns <= imu_[used].stamp_ns)) {
+        pipeline_.add_image(images_.items.front());
+        pop_front(images_);
+      } else if (imu_left) {
+        pipeline_.add_imu(imu_[used++]);
+      } else {
+        break;
+      }
     }
+    imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(used));
     released_ns_ = std::max(released_ns_, t);
   }
 

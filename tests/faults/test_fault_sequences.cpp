@@ -15,9 +15,10 @@ namespace {
 void report(const std::string& name, const FaultRun& r) {
   MESSAGE(name << ": " << r.frames << " frames, " << r.posed << " posed, ATE " << r.ate
                << " m (max " << r.max_error << " m), restarts " << r.restarts << ", images "
-               << r.images_used << ", inconsistent scans " << r.health.estimator.inconsistent_scans
-               << ", peak true dynamic share " << r.peak_true_dynamic_share
-               << fault_test::joined(r.warnings));
+               << r.images_used << ", gap poses " << r.gap_poses << " (max error "
+               << r.gap_max_error << " m), inconsistent scans "
+               << r.health.estimator.inconsistent_scans << ", peak true dynamic share "
+               << r.peak_true_dynamic_share << fault_test::joined(r.warnings));
 }
 }  // namespace
 
@@ -37,6 +38,29 @@ TEST_CASE("faults: a 2 s LiDAR dropout is carried on the IMU") {
   CHECK(warns(r, "LiDAR dropout"));
   CHECK(r.health.estimator.longest_lidar_gap == doctest::Approx(2.0).epsilon(0.06));
   CHECK(r.ate < 0.0052);  // measured 0.0017 m (max error 0.0035 m)
+}
+
+// The same dropout with the camera on: each image of the gap is a camera-only frame, its pose
+// in the trajectory; the VIO corrects the IMU prediction from the visual map.
+TEST_CASE("faults: a 2 s LiDAR dropout is carried by the IMU and the camera") {
+  dlivo::sim::FaultSpec f;
+  f.lidar_dropout = {3.0, 5.0};
+  const FaultRun r = run_faulty(short_spec(7.0, true), f);
+  report("lidar dropout, camera", r);
+  const FaultRun imu_only =
+      run_faulty(short_spec(7.0, true), f,
+                 [](dlivo::pipeline::PipelineSettings& s) { s.vio_in_dropouts = false; });
+  report("lidar dropout, camera, no VIO in the gap", imu_only);
+  CHECK(warns(r, "LiDAR dropout"));
+  CHECK(warns(r, "the camera updated the state"));
+  CHECK(r.health.camera_only_frames >= 19);  // an image every 0.1 s through the 2 s gap
+  CHECK(r.gap_poses == static_cast<std::size_t>(r.health.camera_only_frames));
+  CHECK(r.health.camera_only_updates >= r.health.camera_only_frames / 2);
+  CHECK(imu_only.health.camera_only_updates == 0);
+  // Measured: the gap poses' largest error 0.0067 m with the VIO, 0.0153 m on the IMU alone.
+  CHECK(r.gap_max_error < imu_only.gap_max_error);
+  CHECK(r.gap_max_error < 0.02);
+  CHECK(r.ate < 0.0085);  // measured 0.0028 m over scan and gap poses (0.0035 m IMU only)
 }
 
 TEST_CASE("faults: a 0.5 s IMU gap") {

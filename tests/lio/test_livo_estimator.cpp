@@ -1,6 +1,7 @@
 // The estimator over the LIVO state (inverse exposure time appended): the LIO alone is
 // unchanged by the extra column, tau starts at its setting and is updated by further models
-// (update_with), and motion_offset gives the body motion to an image stamped inside a scan.
+// (update_with), motion_offset gives the body motion to an image stamped inside a scan, and
+// predict_to steps the state to a measurement without a scan.
 #include <doctest/doctest.h>
 #include <dlivo/lio/estimator.hpp>
 #include <dlivo/sim/generator.hpp>
@@ -122,4 +123,40 @@ TEST_CASE("motion_offset is the IMU-propagated body motion inside the last scan"
   // off by the whole motion, 12 cm / 2 deg.
   CHECK(worst_p < 5e-3);
   CHECK(worst_r * 180 / M_PI < 0.1);
+}
+
+TEST_CASE("predict_to steps the state to a time without a scan, where only update_with runs") {
+  dlivo::sim::Generator gen(walk(3.0));  // walking from 1.5 s on
+  dlivo::lio::LivoEstimator est(gen.calibration());
+  CHECK_FALSE(est.predict_to(gen.scan_end_ns(0)));  // not initialised
+  run_lio(gen, est, gen.scan_count() - 2, [](int, const auto&) {});
+  REQUIRE(est.initialised());
+  // The IMU was fed to 5 ms past the last scan end: 50 ms later is out of its reach.
+  const dlivo::TimeNs before = est.stamp_ns();
+  const dlivo::TimeNs t = before + 50'000'000;
+  CHECK_FALSE(est.predict_to(t));
+  CHECK(est.stamp_ns() == before);
+  for (const dlivo::ImuSample& s : gen.imu().noisy)
+    if (s.stamp_ns > before + 5'000'000 && s.stamp_ns <= t + 10'000'000) est.add_imu(s);
+  const Eigen::Isometry3d T_before = est.pose();
+  REQUIRE(est.predict_to(t));
+  CHECK(est.stamp_ns() == t);
+  CHECK_FALSE(est.predict_to(t));  // already there
+  // The IMU prediction over 50 ms of walking: the truth's motion to within a few mm.
+  const auto truth_before = gen.pose_at(before), truth_t = gen.pose_at(t);
+  const Eigen::Vector3d moved_true = truth_before.q.conjugate() * (truth_t.p - truth_before.p);
+  const Eigen::Vector3d moved =
+      T_before.linear().transpose() * (est.pose().translation() - T_before.translation());
+  MESSAGE("predict_to over 50 ms: moved " << moved_true.norm() * 1e3 << " mm, off by "
+                                          << (moved - moved_true).norm() * 1e3 << " mm");
+  CHECK(moved_true.norm() > 0.02);
+  CHECK((moved - moved_true).norm() < 5e-3);
+  CHECK_FALSE(est.update().updated);  // no scan to register
+  constexpr int o = dlivo::imu::ImuExposureState::offset<dlivo::imu::InverseExposure>();
+  auto tau_model = [&](const dlivo::imu::ImuExposureState& x, auto& eq) {
+    eq.add(o, Eigen::Matrix<double, 1, 1>::Ones(), x.get<dlivo::imu::InverseExposure>()[0] - 1.2,
+           1e4);
+  };
+  CHECK(est.update_with(3, 1, tau_model).updated);
+  CHECK(est.exposure() > 1.1);
 }

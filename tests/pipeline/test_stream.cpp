@@ -1,6 +1,7 @@
 // The streaming front: data pushed out of order within the window gives exactly the frames of
 // in-order feeding; data later than what was already processed is dropped and counted.
 #include <doctest/doctest.h>
+#include <dlivo/eval/ate.hpp>
 #include <dlivo/pipeline.hpp>
 #include <dlivo/sim/generator.hpp>
 
@@ -176,4 +177,74 @@ TEST_CASE("a stalled IMU does not stall the map: the window releases the scan") 
   CHECK(frames == 1);  // data 100 ms newer than its end arrived: scan 0 is past the window
   stream.flush(on_frame);
   CHECK(frames == 2);
+}
+
+TEST_CASE("in a LiDAR dropout the stream hands each image over among the IMU samples") {
+  dlivo::sim::SequenceSpec spec = stream_spec();
+  spec.seconds = 2.5;
+  const dlivo::sim::Sequence seq = dlivo::sim::generate(spec);
+  // Scans 12-17 (starting 1.2-1.7 s) and from 22 on (2.2 s, the end) never arrive; the IMU
+  // and the camera go on.
+  auto dropped = [](std::size_t k) { return (k >= 12 && k <= 17) || k >= 22; };
+  std::vector<Arrival> arrivals;
+  for (std::size_t i = 0; i < seq.imu.noisy.size(); ++i)
+    arrivals.push_back({seq.imu.noisy[i].stamp_ns, 0, i});
+  for (std::size_t k = 0; k < seq.scans.size(); ++k)
+    if (!dropped(k)) arrivals.push_back({seq.scans[k].scan.end_ns + 15'000'000, 1, k});
+  for (std::size_t k = 0; k < seq.images.size(); ++k)
+    arrivals.push_back({seq.images[k].stamp_ns + 30'000'000, 2, k});
+  std::stable_sort(arrivals.begin(), arrivals.end(),
+                   [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
+
+  Pipe pipe(seq.calibration, dlivo::pipeline::default_settings_for(seq.calibration));
+  dlivo::pipeline::Stream<Pipe> stream(pipe);
+  std::vector<dlivo::StampedPose> est, gap;
+  auto on_frame = [&](const dlivo::pipeline::FrameResult& f) {
+    for (const dlivo::StampedPose& p : f.gap_poses) {
+      gap.push_back(p);
+      est.push_back(p);
+    }
+    if (f.has_pose) est.push_back(f.pose);
+  };
+  auto on_late = [](dlivo::pipeline::StreamItem, dlivo::TimeNs) { FAIL("nothing is late"); };
+  dlivo::LidarScan scan;
+  dlivo::Image image;
+  for (const Arrival& a : arrivals) {
+    if (a.kind == 0) stream.push_imu(seq.imu.noisy[a.index], on_frame, on_late);
+    if (a.kind == 1) {
+      scan = seq.scans[a.index].scan;
+      stream.push_scan(scan, on_frame, on_late);
+    }
+    if (a.kind == 2) {
+      image = seq.images[a.index];
+      stream.push_image(image, on_frame, on_late);
+    }
+  }
+  stream.flush(on_frame);
+  const std::size_t before_finish = gap.size();
+  for (const dlivo::StampedPose& p : pipe.finish().gap_poses) {  // the dropout at the end
+    gap.push_back(p);
+    est.push_back(p);
+  }
+
+  // The images of scans 12-16 (1.3-1.7 s) have no scan of their own; image 17, stamped at
+  // scan 18's start, is in that scan's window (which takes its own, later image). After the
+  // last scan (21), images 22-24 (2.3-2.5 s) as far as the IMU reaches them.
+  REQUIRE(before_finish == 5);
+  for (std::size_t i = 0; i < gap.size(); ++i) {
+    const std::size_t image = i < 5 ? 12 + i : 22 + (i - 5);
+    REQUIRE(image < seq.images.size());
+    CHECK(gap[i].stamp_ns == seq.images[image].stamp_ns);
+  }
+  CHECK(gap.size() >= 7);
+  CHECK(pipe.health().camera_only_frames == static_cast<int>(gap.size()));
+  CHECK(pipe.health().camera_only_updates > 0);
+  // Poses in time order, and the gap's as close to the truth as the scans'.
+  for (std::size_t i = 1; i < est.size(); ++i) CHECK(est[i].stamp_ns > est[i - 1].stamp_ns);
+  const dlivo::eval::AteResult ate = dlivo::eval::compute_ate(seq.poses, est);
+  MESSAGE("stream through a 0.6 s LiDAR dropout and one at the end: "
+          << gap.size() << " camera-only of " << ate.pairs.size() << " poses, ATE "
+          << ate.stats.rmse << " m, max " << ate.stats.max << " m");
+  CHECK(ate.pairs.size() == est.size());
+  CHECK(ate.stats.max < 0.03);
 }

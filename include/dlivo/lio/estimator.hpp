@@ -170,14 +170,20 @@ class EstimatorT {
   /// Propagates on IMU only up to `stamp` (LiDAR dropout); no-op before initialisation.
   void propagate_to(TimeNs stamp);
 
+  /// Propagates to `stamp` for a measurement without a scan (a camera frame in a LiDAR
+  /// dropout): update_with() then updates the state at that time, update() does nothing.
+  /// False, and the state untouched, before initialisation, when the state is already at or
+  /// past `stamp`, or when the buffered IMU does not reach it.
+  bool predict_to(TimeNs stamp);
+
   /// A further iterated update at the current state time with other measurement models
   /// (filter::Ieskf's model interface), after update(): the VIO runs here, sequentially after
   /// the LIO, the LIO posterior being its prior. At most `max_iterations` linearisations, at
   /// least `min_iterations` (see filter::Ieskf::update_iterations). Not updated (report.updated
-  /// false) before initialisation or without a predicted scan.
+  /// false) before initialisation or without a predicted scan or predict_to() step.
   template <typename... Models>
   filter::UpdateReport update_with(int max_iterations, int min_iterations, Models&&... models) {
-    if (!initialised_ || !have_scan_) return {};
+    if (!initialised_ || !have_step_) return {};
     return filter_.update_iterations(max_iterations, min_iterations, models...);
   }
 
@@ -235,6 +241,7 @@ class EstimatorT {
   EstimatorHealth health_;
 
   bool have_t0_ = false, initialised_ = false, have_scan_ = false;
+  bool have_step_ = false;  ///< a predicted scan or predict_to() step: update_with() may run
   TimeNs t0_ = 0, t_state_ = 0;
   std::vector<std::uint32_t> valid_, selected_, down_;
   std::vector<lidar::UndistortedPoint> points_;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <deque>
@@ -108,6 +109,34 @@ class CameraBranch {
     return &current_;
   }
 
+  /// An image no scan will take (a LiDAR dropout): the first buffered one stamped in
+  /// (after, until], made the current image, the older buffered ones dropped. Null, and the
+  /// buffer untouched, when there is none.
+  const Image* take_gap_image(TimeNs after, TimeNs until) {
+    const auto it = std::find_if(buffer_.begin(), buffer_.end(),
+                                 [after](const Image& im) { return im.stamp_ns > after; });
+    if (it == buffer_.end() || it->stamp_ns > until) return nullptr;
+    for (auto older = std::distance(buffer_.begin(), it); older > 0; --older) recycle_front();
+    if (have_current_) spare_.push_back(std::move(current_));
+    current_ = std::move(buffer_.front());
+    buffer_.pop_front();
+    have_current_ = true;
+    depth_view_ = nullptr;  // gap frames colour nothing: the map grows from scans only
+    mask_view_ = nullptr;
+    return &current_;
+  }
+
+  /// The VIO of a gap image (take_gap_image) at the estimator's state, which predict_to()
+  /// moved to the image stamp: no scan gives depth, masks movers or adds map points, so the
+  /// update leans on the visual map alone, behind its robust weights and step gates.
+  template <class Estimator>
+  const vio::VioFrameStats& run_vio_alone(Estimator& estimator) {
+    DLIVO_ENSURE(have_current_, "CameraBranch::run_vio_alone: no gap image taken");
+    no_points_.clear();
+    return vio_.process(current_, T_imu_cam_, estimator, no_points_, no_points_,
+                        [](std::size_t) { return vio::SurfaceHint{}; });
+  }
+
   /// The VIO update of the frame (`T_B_C_offset`: body motion from the state time to the image
   /// stamp), then the colouring pose. Ranges as vio::VioStage::process.
   template <class Estimator, class StaticRange, class DynamicRange, class SurfaceOf>
@@ -184,6 +213,7 @@ class CameraBranch {
   const vio::DepthMap* depth_view_ = nullptr;
   const vio::DynamicMask* mask_view_ = nullptr;
   CameraFrameInfo info_;
+  std::vector<Eigen::Vector3f> no_points_;
 };
 
 }  // namespace dlivo::pipeline

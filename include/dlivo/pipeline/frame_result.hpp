@@ -53,6 +53,9 @@ struct FrameResult {
   /// The estimator judged this scan inconsistent with its map (lio::DivergenceSettings).
   bool inconsistent = false;
   bool restarted = false;  ///< the filter was declared diverged and restarted this frame
+  /// Camera-only frames since the previous scan (images in a LiDAR dropout), in time order:
+  /// T_WB at each image stamp, before this scan's pose in the trajectory.
+  std::vector<StampedPose> gap_poses;
 };
 
 /// Faults seen so far in a run: the estimator's, and the camera's silences.
@@ -60,6 +63,10 @@ struct PipelineHealth {
   lio::EstimatorHealth estimator;
   int camera_gaps = 0;              ///< times no image came for longer than max_camera_gap
   double longest_camera_gap = 0.0;  ///< [s], up to the last scan (a stopped camera grows it)
+  /// Images used without a scan (LiDAR dropouts), and of those the ones whose photometric
+  /// update changed the state.
+  int camera_only_frames = 0;
+  int camera_only_updates = 0;
   /// Scans of which more than PipelineSettings::crowded_share of the valid points were
   /// labelled dynamic: less static scene left for the odometry.
   int crowded_scans = 0;
@@ -81,6 +88,13 @@ inline std::vector<std::string> health_warnings(const PipelineHealth& h) {
   }
   if (h.longest_rest > h.long_rest) {
     std::snprintf(buf, sizeof buf, "the sensor was at rest for %.1f s", h.longest_rest);
+    w.emplace_back(buf);
+  }
+  if (h.camera_only_frames > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "%d images without a scan (LiDAR dropout): the camera updated the state "
+                  "from %d of them",
+                  h.camera_only_frames, h.camera_only_updates);
     w.emplace_back(buf);
   }
   if (h.camera_gaps > 0) {

@@ -5,7 +5,8 @@
 //
 // Pose sources: the estimator (IMU + LiDAR odometry), or known poses (map cleaning with a
 // given trajectory; then IMU and camera may be absent). Feed IMU samples and images before the
-// scans they cover (add_imu, add_image); process() one scan at a time in time order.
+// scans they cover, merged by stamp (add_imu, add_image); process() one scan at a time in
+// time order.
 //
 // Camera frames are used at scan ends: the image of a scan is the latest one stamped within
 // [scan start, scan end + tolerance], and its camera pose is the scan-end state composed with
@@ -14,6 +15,10 @@
 // every image; for a camera triggered at scan ends (our generator, most LIVO rigs) the
 // offset is zero, and within a scan it is the IMU's short-term motion, accurate to well
 // below a pixel over 100 ms.
+//
+// In a LiDAR dropout the images no scan takes become camera-only frames: the IMU predicts the
+// state to each image and the VIO updates it from the visual map alone (no depth, mask or new
+// map points without a scan); their poses reach the caller with the next scan (gap_poses).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -22,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <type_traits>
@@ -88,9 +94,15 @@ class Pipeline {
     }
   }
 
-  /// IMU samples in time order; ignored with known poses.
+  /// IMU samples in time order, interleaved with the images by stamp (in a LiDAR dropout each
+  /// image is used on the IMU that reaches it); ignored with known poses.
   void add_imu(const ImuSample& sample) {
-    if (estimator_) estimator_->add_imu(sample);
+    if (!estimator_) return;
+    // An image the IMU has passed by more than a LiDAR dropout's length (max_lidar_gap) has
+    // no scan coming: used now, so that a long dropout needs only a few buffered images.
+    if (camera_ && settings_.vio)
+      run_gap_images(sample.stamp_ns - s_to_ns(settings_.lio.max_lidar_gap));
+    estimator_->add_imu(sample);
   }
 
   /// Images in time order, before the scan they belong to (see the top of this file); ignored
@@ -101,6 +113,7 @@ class Pipeline {
 
   /// Process one scan; the result stays valid until the next call.
   const FrameResult& process(const LidarScan& scan) {
+    if (estimator_ && camera_ && settings_.vio) run_gap_images(scan.start_ns - 1);
     begin_frame(scan);
     const bool placed = known_poses_ ? place_with_known_poses(scan) : place_with_estimator(scan);
     if (placed) {
@@ -112,6 +125,7 @@ class Pipeline {
     result_.counts.valid = world_.size();
     note_health(scan);
     ++next_scan_id_;
+    last_scan_end_ = last_scan_end_ ? std::max(*last_scan_end_, scan.end_ns) : scan.end_ns;
     return result_;
   }
 
@@ -124,11 +138,15 @@ class Pipeline {
 
   /// End of a run: points still pending are discarded; their late labels are returned, and
   /// the output-map points still waiting for the visibility test are decided (the kept ones
-  /// in new_map_points, counted in counts).
+  /// in new_map_points, counted in counts). Images after the last scan that the IMU reaches
+  /// are camera-only frames (gap_poses): no scan will take them now.
   const FrameResult& finish() {
     result_.late_labels.clear();
     result_.new_map_points.clear();
     result_.counts = {};
+    if (estimator_ && camera_ && settings_.vio) run_gap_images(std::numeric_limits<TimeNs>::max());
+    result_.gap_poses.swap(gap_poses_);
+    gap_poses_.clear();
     late_static_.clear();
     if (settings_.dynamic) {
       detector_.flush();
@@ -214,11 +232,14 @@ class Pipeline {
     result_.labels.assign(scan.points.size(), static_cast<std::uint8_t>(PointLabel::kUnknown));
     result_.new_map_points.clear();
     result_.late_labels.clear();
-    result_.timing = {};
+    result_.timing = gap_timing_;  // the camera-only frames before this scan
+    gap_timing_ = {};
     result_.counts = {};
     result_.inconsistent = false;
     result_.restarted = false;
     result_.camera = CameraFrameInfo{};  // a scan that gets no pose uses no image either
+    result_.gap_poses.swap(gap_poses_);
+    gap_poses_.clear();
     world_.clear();
     times_.clear();
     intensity_.clear();
@@ -349,6 +370,24 @@ class Pipeline {
       }
     }
     result_.camera = camera_->info();
+  }
+
+  /// Camera-only frames: each buffered image stamped after the last scan's window and up to
+  /// `until`, which no scan will take, is predicted to on the IMU and updated by the VIO
+  /// alone; its pose waits for the next frame result.
+  void run_gap_images(TimeNs until) {
+    if (!last_scan_end_) return;
+    const TimeNs after = *last_scan_end_ + s_to_ns(settings_.camera.image_time_tolerance);
+    while (const Image* image = camera_->take_gap_image(after, until)) {
+      const TimeNs stamp = image->stamp_ns;
+      if (!estimator_->predict_to(stamp)) continue;  // not initialised, or the IMU lags
+      ScopedStage stage(gap_timing_, Stage::kVio);
+      ++run_health_.camera_only_frames;
+      if (settings_.vio_in_dropouts && camera_->run_vio_alone(*estimator_).updated)
+        ++run_health_.camera_only_updates;
+      const Eigen::Isometry3d T = estimator_->pose();
+      gap_poses_.push_back({stamp, Eigen::Quaterniond(T.linear()), T.translation()});
+    }
   }
 
   /// The long-term map's plane at p (normal zero when it is not a plane there).
@@ -555,6 +594,9 @@ class Pipeline {
   bool map_built_this_frame_ = false;
   PipelineHealth run_health_;
   std::optional<TimeNs> last_image_ns_;
+  std::optional<TimeNs> last_scan_end_;  ///< latest end of a processed scan
+  std::vector<StampedPose> gap_poses_;   ///< camera-only frames since the last result
+  FrameTiming gap_timing_;               ///< their VIO time, reported with the next frame
   bool in_camera_gap_ = false;
   int restarts_seen_ = 0;
   std::optional<TimeNs> last_pose_ns_;

@@ -31,6 +31,10 @@ struct PipelineSettings {
   /// static map and fall out of the update at its plane-fit and residual gates.
   bool lio_uses_pending = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
+  /// Images that no scan takes (a LiDAR dropout) are camera-only frames: the IMU predicts
+  /// the state to each one and the VIO updates it, and its pose joins the trajectory (with
+  /// vio on). false (ablation): the same frames and poses on the IMU prediction alone.
+  bool vio_in_dropouts = true;
   /// With a camera in the calibration, longer stretches without an image are reported [s].
   double max_camera_gap = 0.5;
   /// Scans with a larger share of valid points labelled dynamic are reported [0..1]: an

@@ -187,15 +187,23 @@ class Stream {
     }
   }
 
-  // Feeds the pipeline every IMU sample and image stamped up to t, in time order.
+  // Feeds the pipeline every IMU sample and image stamped up to t, merged in time order (an
+  // image before the samples after it: in a LiDAR dropout the pipeline uses it on them).
   void release_until(TimeNs t) {
     std::size_t used = 0;
-    while (used < imu_.size() && imu_[used].stamp_ns <= t) pipeline_.add_imu(imu_[used++]);
-    imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(used));
-    while (images_.live > 0 && images_.items.front().stamp_ns <= t) {
-      pipeline_.add_image(images_.items.front());
-      pop_front(images_);
+    while (true) {
+      const bool imu_left = used < imu_.size() && imu_[used].stamp_ns <= t;
+      const bool image_left = images_.live > 0 && images_.items.front().stamp_ns <= t;
+      if (image_left && (!imu_left || images_.items.front().stamp_ns <= imu_[used].stamp_ns)) {
+        pipeline_.add_image(images_.items.front());
+        pop_front(images_);
+      } else if (imu_left) {
+        pipeline_.add_imu(imu_[used++]);
+      } else {
+        break;
+      }
     }
+    imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(used));
     released_ns_ = std::max(released_ns_, t);
   }
 

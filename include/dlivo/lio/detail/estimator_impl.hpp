@@ -251,13 +251,24 @@ void EstimatorT<State_>::propagate_to(TimeNs stamp) {
 }
 
 template <typename State_>
+bool EstimatorT<State_>::predict_to(TimeNs stamp) {
+  if (!initialised_ || stamp <= t_state_ || imu_.empty() || imu_.back().stamp_ns < stamp)
+    return false;
+  have_scan_ = false;
+  propagate(stamp, false);
+  check_health();
+  have_step_ = true;
+  return true;
+}
+
+template <typename State_>
 bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
   DLIVO_ENSURE(scan.end_ns >= scan.start_ns, "lio::Estimator::predict: scan ends before it starts");
   if (!have_t0_) {
     t0_ = scan.start_ns;
     have_t0_ = true;
   }
-  have_scan_ = false;
+  have_scan_ = have_step_ = false;
   if (!note_scan(scan)) return false;
   if (!initialised_ && !try_initialise(scan)) return false;
   if (imu_.empty() || imu_.back().stamp_ns < scan.end_ns) ++health_.imu_lagging_scans;
@@ -271,7 +282,7 @@ bool EstimatorT<State_>::predict(const LidarScan& scan, Prediction& out) {
   lidar::undistort(scan, valid_, clock(scan.start_ns), history_.samples(), out.T_WB,
                    calib_.lidar.T_imu_lidar, points_);
   out.points = points_;
-  have_scan_ = true;
+  have_scan_ = have_step_ = true;
   return true;
 }
 
