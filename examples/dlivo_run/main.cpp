@@ -103,23 +103,25 @@ void feed_until(Reader& reader, PipelineT& pipeline, FeedCursor& next, dlivo::Ti
                 dlivo::TimeNs image_until, dlivo::pipeline::FrameTiming& io_timing) {
   const std::vector<dlivo::ImuSample>& imu = reader.imu();
   const std::size_t images = reader.has_camera() ? reader.num_images() : 0;
-  while (true) {
-    const bool imu_left = next.imu < imu.size() && imu[next.imu].stamp_ns <= imu_until;
-    const bool image_left =
-        next.image < images && image_stamp_of(reader, next.image) <= image_until;
-    if (!imu_left && !image_left) return;
-    if (image_left && (!imu_left || image_stamp_of(reader, next.image) <= imu[next.imu].stamp_ns)) {
-      dlivo::Image image;
-      {
-        dlivo::pipeline::ScopedStage stage(io_timing, dlivo::pipeline::Stage::kRead);
-        image = reader.load_image(next.image);
-      }
-      image.stamp_ns = image_stamp_of(reader, next.image++);
-      pipeline.add_image(image);
-    } else {
-      pipeline.add_imu(imu[next.imu++]);
-    }
-  }
+  auto due = [](dlivo::TimeNs stamp, dlivo::TimeNs until) {
+    return stamp <= until ? std::optional<dlivo::TimeNs>(stamp) : std::nullopt;
+  };
+  dlivo::pipeline::feed_by_stamp(
+      [&] { return next.imu < imu.size() ? due(imu[next.imu].stamp_ns, imu_until) : std::nullopt; },
+      [&] {
+        return next.image < images ? due(image_stamp_of(reader, next.image), image_until)
+                                   : std::nullopt;
+      },
+      [&] { pipeline.add_imu(imu[next.imu++]); },
+      [&] {
+        dlivo::Image image;
+        {
+          dlivo::pipeline::ScopedStage stage(io_timing, dlivo::pipeline::Stage::kRead);
+          image = reader.load_image(next.image);
+        }
+        image.stamp_ns = image_stamp_of(reader, next.image++);
+        pipeline.add_image(image);
+      });
 }
 
 /// The main loop over any reader with SequenceReader's read surface (calibration(), imu(),

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <dlivo/pipeline/camera_branch.hpp>
+#include <dlivo/pipeline/feed_order.hpp>
 #include <dlivo/pipeline/frame_result.hpp>
 #include <dlivo/pipeline/known_poses.hpp>
 #include <dlivo/pipeline/pipeline.hpp>

@@ -938,6 +938,7 @@ class PointGrid {
   }
 
   float cell_size() const { return cell_size_; }
+  float inv_cell_size() const { return inv_; }
   std::size_t num_cells() const { return cell_keys_.size(); }
   std::size_t num_points() const { return members_.size(); }
   /// Cell of point i, -1 if it was masked out.
@@ -1653,6 +1654,7 @@ class RecentVoxels {
     stale_.reserve(voxels);
   }
 
+  float inv_voxel_size() const { return inv_; }
   VoxelKey key_of(const Eigen::Vector3f& p) const {
     return search::voxel_of(p.x(), p.y(), p.z(), inv_);
   }
@@ -1856,6 +1858,8 @@ class MoverMemory {
   }
   /// When the mover's current stay at p began [s] (+infinity if none).
   float arrival(const Eigen::Vector3f& p) const { return voxels_.streak_start(p); }
+  /// The memory voxel of p: every answer above is the same for points of one voxel.
+  VoxelKey key_of(const Eigen::Vector3f& p) const { return voxels_.key_of(p); }
   bool empty() const { return voxels_.empty(); }
   void shift_times(float dt) { voxels_.shift_times(dt); }
   void clear() { voxels_.clear(); }
@@ -3866,22 +3870,50 @@ class DynamicDetector {
     for (std::size_t i = 0; i < n; ++i) evidence_static_[i] = labels[i] == Label::kStatic;
     if (!settings_.memory.enabled || memory_.empty()) return;
     const auto margin = static_cast<float>(settings_.neighbourhood.bin_width);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!valid_[i] || labels[i] == Label::kDynamic) continue;
+    // The answers depend on p's memory voxel and static voxel only: points are visited cell
+    // by cell, so a run of points in the same voxels costs no further hash lookups.
+    VoxelKey memory_key{search::detail::kEmptyVoxelCoordinate, 0, 0};
+    VoxelKey static_key = memory_key;
+    bool holds_long = false, holds_short = false, structure_first = false;
+    for_each_valid_by_cell(scan.size, [&](std::uint32_t i) {
+      if (labels[i] == Label::kDynamic) return;
       const Eigen::Vector3f& p = scan.points[i];
+      const VoxelKey mk = memory_.key_of(p);
+      if (mk != memory_key) {
+        memory_key = mk;
+        holds_long = memory_.holds_for(p, t_now, settings_.memory.duration);
+        holds_short =
+            holds_long && memory_.holds_for(p, t_now, settings_.memory.moving_sensor_duration);
+        static_key.x = search::detail::kEmptyVoxelCoordinate;  // arrival() changed with it
+      }
       const bool short_trail = !sensor_static_ && labels[i] == Label::kStatic;
-      if (!memory_.holds_for(
-              p, t_now,
-              short_trail ? settings_.memory.moving_sensor_duration : settings_.memory.duration))
-        continue;
-      // Structure static since before the mover arrived stays static; a mover that stopped
-      // reads "static" only since after its arrival, and stays dynamic.
-      if (static_voxels_.persistent(p, static_frames) &&
-          static_voxels_.streak_start(p) < memory_.arrival(p) - margin)
-        continue;
+      if (!(short_trail ? holds_short : holds_long)) return;
+      const VoxelKey sk = static_voxels_.key_of(p);
+      if (sk != static_key) {
+        static_key = sk;
+        // Structure static since before the mover arrived stays static; a mover that stopped
+        // reads "static" only since after its arrival, and stays dynamic.
+        structure_first = static_voxels_.persistent(p, static_frames) &&
+                          static_voxels_.streak_start(p) < memory_.arrival(p) - margin;
+      }
+      if (structure_first) return;
       labels[i] = Label::kDynamic;
       ++stats_.memory_dynamic;
+    });
+  }
+
+  /// Call f(i) for every valid point, the points of one query cell together (in index order
+  /// within a cell), so per-voxel lookups of consecutive points hit the same voxel.
+  template <typename F>
+  void for_each_valid_by_cell(std::size_t n, F&& f) const {
+    if (!downsample_) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (valid_[i]) f(static_cast<std::uint32_t>(i));
+      return;
     }
+    for (std::size_t c = 0; c < scan_grid_.num_cells(); ++c)
+      for (const std::uint32_t* m = scan_grid_.cell_begin(c); m != scan_grid_.cell_end(c); ++m)
+        f(*m);
   }
 
   // 5. Pending points are queued, one entry per query cell with its pending members.
@@ -3911,8 +3943,19 @@ class DynamicDetector {
 
   // 6. The short-term static voxel map: this scan's static evidence and late static releases.
   void update_static_voxels(const ScanView& scan) {
-    for (std::size_t i = 0; i < scan.size; ++i)
+    // Marking is per voxel and in the order of the marks; with the static voxels equal to the
+    // query cells, cell order keeps each voxel's marks in scan order and needs one hash lookup
+    // per cell instead of one per point.
+    const bool same_cells =
+        downsample_ && scan_grid_.inv_cell_size() == static_voxels_.inv_voxel_size();
+    auto mark = [&](std::uint32_t i) {
       if (evidence_static_[i]) static_voxels_.mark(scan.points[i], t_now_);
+    };
+    if (same_cells) {
+      for_each_valid_by_cell(scan.size, mark);
+    } else {
+      for (std::size_t i = 0; i < scan.size; ++i) mark(static_cast<std::uint32_t>(i));
+    }
     for (const ReleasedPoint& r : released_)
       if (r.fate == Fate::kStatic) static_voxels_.mark(r.p, map_.local_time(r.t));
     if (++frames_ % 10 == 0) {
@@ -12845,6 +12888,42 @@ class CameraBranch {
 
 }  // namespace dlivo::pipeline
 // ---- end dlivo/pipeline/camera_branch.hpp ----
+// ---- begin dlivo/pipeline/feed_order.hpp ----
+// feed_by_stamp: the order in which a driver hands IMU samples and images to a pipeline.
+//
+// In a LiDAR dropout the pipeline propagates the state to each image on the IMU samples stamped
+// before it and updates it from the image alone (a camera-only frame), so neither source may
+// run ahead of the other: they are fed merged by stamp, an image before a sample of the same
+// stamp. Every driver (dlivo_run's readers, the Stream, the test harnesses) goes through here so
+// they cannot disagree on the order.
+
+#include <optional>
+
+
+namespace dlivo::pipeline {
+
+/// Feeds two time-ordered sources merged by stamp until neither has an item to give.
+/// `next_imu()` / `next_image()` return the stamp of the source's next item that may be fed
+/// now (std::nullopt when there is none, e.g. past the caller's time limit); `feed_imu()` /
+/// `feed_image()` hand that item to the pipeline (or skip it) and advance the source.
+template <typename NextImu, typename NextImage, typename FeedImu, typename FeedImage>
+void feed_by_stamp(NextImu&& next_imu, NextImage&& next_image, FeedImu&& feed_imu,
+                   FeedImage&& feed_image) {
+  for (;;) {
+    const std::optional<TimeNs> imu = next_imu();
+    const std::optional<TimeNs> image = next_image();
+    if (image && (!imu || *image <= *imu)) {
+      feed_image();
+    } else if (imu) {
+      feed_imu();
+    } else {
+      return;
+    }
+  }
+}
+
+}  // namespace dlivo::pipeline
+// ---- end dlivo/pipeline/feed_order.hpp ----
 // ---- begin dlivo/pipeline/frame_result.hpp ----
 // What the pipeline hands out for each LiDAR scan: the pose, per-point labels, the points that
 // entered the output map, late labels of earlier scans, stage times, and the run's health.
@@ -14184,6 +14263,7 @@ class Pipeline {
   void run_gap_images(TimeNs until) {
     if (!last_scan_end_) return;
     const TimeNs after = *last_scan_end_ + s_to_ns(settings_.camera.image_time_tolerance);
+    if (until <= after) return;  // no dropout: the usual case on every IMU sample
     while (const Image* image = camera_->take_gap_image(after, until)) {
       const TimeNs stamp = image->stamp_ns;
       if (!estimator_->predict_to(stamp)) continue;  // not initialised, or the IMU lags
@@ -14425,6 +14505,7 @@ class Pipeline {
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -14604,18 +14685,17 @@ class Stream {
   // image before the samples after it: in a LiDAR dropout the pipeline uses it on them).
   void release_until(TimeNs t) {
     std::size_t used = 0;
-    while (true) {
-      const bool imu_left = used < imu_.size() && imu_[used].stamp_ns <= t;
-      const bool image_left = images_.live > 0 && images_.items.front().stamp_ns <= t;
-      if (image_left && (!imu_left || images_.items.front().stamp_ns <= imu_[used].stamp_ns)) {
-        pipeline_.add_image(images_.items.front());
-        pop_front(images_);
-      } else if (imu_left) {
-        pipeline_.add_imu(imu_[used++]);
-      } else {
-        break;
-      }
-    }
+    auto due = [t](TimeNs stamp) {
+      return stamp <= t ? std::optional<TimeNs>(stamp) : std::nullopt;
+    };
+    feed_by_stamp(
+        [&] { return used < imu_.size() ? due(imu_[used].stamp_ns) : std::nullopt; },
+        [&] { return images_.live > 0 ? due(images_.items.front().stamp_ns) : std::nullopt; },
+        [&] { pipeline_.add_imu(imu_[used++]); },
+        [&] {
+          pipeline_.add_image(images_.items.front());
+          pop_front(images_);
+        });
     imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(used));
     released_ns_ = std::max(released_ns_, t);
   }

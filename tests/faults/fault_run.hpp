@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -71,21 +72,24 @@ FaultRun run_faulty(
     dlivo::sim::corrupt_scan(f, gen.seconds_of(scan.scan.start_ns), scan);
     // The images of every scan up to this one (the camera runs through a LiDAR dropout),
     // merged with the IMU by stamp as a driver feeds them.
-    while (true) {
-      const bool imu_left = next_imu < imu.size() && imu[next_imu].stamp_ns <= scan.scan.end_ns;
-      const bool image_left = gen.has_camera() && next_image <= k;
-      if (image_left && (!imu_left || gen.scan_end_ns(next_image) <= imu[next_imu].stamp_ns)) {
-        if (dlivo::sim::keeps_image(f, gen.seconds_of(gen.scan_end_ns(next_image)))) {
-          gen.image(next_image, image);
-          pipeline.add_image(image);
-        }
-        ++next_image;
-      } else if (imu_left) {
-        pipeline.add_imu(imu[next_imu++]);
-      } else {
-        break;
-      }
-    }
+    dlivo::pipeline::feed_by_stamp(
+        [&]() -> std::optional<dlivo::TimeNs> {
+          if (next_imu < imu.size() && imu[next_imu].stamp_ns <= scan.scan.end_ns)
+            return imu[next_imu].stamp_ns;
+          return std::nullopt;
+        },
+        [&]() -> std::optional<dlivo::TimeNs> {
+          if (gen.has_camera() && next_image <= k) return gen.scan_end_ns(next_image);
+          return std::nullopt;
+        },
+        [&] { pipeline.add_imu(imu[next_imu++]); },
+        [&] {
+          if (dlivo::sim::keeps_image(f, gen.seconds_of(gen.scan_end_ns(next_image)))) {
+            gen.image(next_image, image);
+            pipeline.add_image(image);
+          }
+          ++next_image;
+        });
     const dlivo::pipeline::FrameResult& frame = pipeline.process(scan.scan);
     ++run.frames;
     if (!scan.labels.empty()) {

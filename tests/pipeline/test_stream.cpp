@@ -54,6 +54,28 @@ struct Arrival {
   std::size_t index;
 };
 
+/// Push every item of `seq` into the stream in the order of its arrival time, then flush.
+template <typename OnFrame, typename OnLate>
+void replay(dlivo::pipeline::Stream<Pipe>& stream, const dlivo::sim::Sequence& seq,
+            std::vector<Arrival> arrivals, OnFrame&& on_frame, OnLate&& on_late) {
+  std::stable_sort(arrivals.begin(), arrivals.end(),
+                   [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
+  dlivo::LidarScan scan;
+  dlivo::Image image;
+  for (const Arrival& a : arrivals) {
+    if (a.kind == 0) stream.push_imu(seq.imu.noisy[a.index], on_frame, on_late);
+    if (a.kind == 1) {
+      scan = seq.scans[a.index].scan;
+      stream.push_scan(scan, on_frame, on_late);
+    }
+    if (a.kind == 2) {
+      image = seq.images[a.index];
+      stream.push_image(image, on_frame, on_late);
+    }
+  }
+  stream.flush(on_frame);
+}
+
 }  // namespace
 
 TEST_CASE("a stream with jittered, reordered arrivals gives the in-order frames exactly") {
@@ -73,8 +95,6 @@ TEST_CASE("a stream with jittered, reordered arrivals gives the in-order frames 
     arrivals.push_back({seq.scans[k].scan.end_ns + 15'000'000, 1, k});
   for (std::size_t k = 0; k < seq.images.size(); ++k)
     arrivals.push_back({seq.images[k].stamp_ns + 30'000'000, 2, k});
-  std::stable_sort(arrivals.begin(), arrivals.end(),
-                   [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
 
   Pipe pipe(seq.calibration, dlivo::pipeline::default_settings_for(seq.calibration));
   dlivo::pipeline::StreamSettings settings;
@@ -84,20 +104,7 @@ TEST_CASE("a stream with jittered, reordered arrivals gives the in-order frames 
   int late = 0;
   auto on_frame = [&](const dlivo::pipeline::FrameResult& f) { keep_frame(streamed, f); };
   auto on_late = [&](dlivo::pipeline::StreamItem, dlivo::TimeNs) { ++late; };
-  dlivo::LidarScan scan;
-  dlivo::Image image;
-  for (const Arrival& a : arrivals) {
-    if (a.kind == 0) stream.push_imu(seq.imu.noisy[a.index], on_frame, on_late);
-    if (a.kind == 1) {
-      scan = seq.scans[a.index].scan;
-      stream.push_scan(scan, on_frame, on_late);
-    }
-    if (a.kind == 2) {
-      image = seq.images[a.index];
-      stream.push_image(image, on_frame, on_late);
-    }
-  }
-  stream.flush(on_frame);
+  replay(stream, seq, arrivals, on_frame, on_late);
 
   CHECK(late == 0);
   CHECK(stream.stats().reordered > 0);  // the jitter really did reorder the IMU
@@ -193,8 +200,6 @@ TEST_CASE("in a LiDAR dropout the stream hands each image over among the IMU sam
     if (!dropped(k)) arrivals.push_back({seq.scans[k].scan.end_ns + 15'000'000, 1, k});
   for (std::size_t k = 0; k < seq.images.size(); ++k)
     arrivals.push_back({seq.images[k].stamp_ns + 30'000'000, 2, k});
-  std::stable_sort(arrivals.begin(), arrivals.end(),
-                   [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
 
   Pipe pipe(seq.calibration, dlivo::pipeline::default_settings_for(seq.calibration));
   dlivo::pipeline::Stream<Pipe> stream(pipe);
@@ -207,20 +212,7 @@ TEST_CASE("in a LiDAR dropout the stream hands each image over among the IMU sam
     if (f.has_pose) est.push_back(f.pose);
   };
   auto on_late = [](dlivo::pipeline::StreamItem, dlivo::TimeNs) { FAIL("nothing is late"); };
-  dlivo::LidarScan scan;
-  dlivo::Image image;
-  for (const Arrival& a : arrivals) {
-    if (a.kind == 0) stream.push_imu(seq.imu.noisy[a.index], on_frame, on_late);
-    if (a.kind == 1) {
-      scan = seq.scans[a.index].scan;
-      stream.push_scan(scan, on_frame, on_late);
-    }
-    if (a.kind == 2) {
-      image = seq.images[a.index];
-      stream.push_image(image, on_frame, on_late);
-    }
-  }
-  stream.flush(on_frame);
+  replay(stream, seq, arrivals, on_frame, on_late);
   const std::size_t before_finish = gap.size();
   for (const dlivo::StampedPose& p : pipe.finish().gap_poses) {  // the dropout at the end
     gap.push_back(p);

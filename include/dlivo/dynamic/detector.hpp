@@ -437,22 +437,50 @@ class DynamicDetector {
     for (std::size_t i = 0; i < n; ++i) evidence_static_[i] = labels[i] == Label::kStatic;
     if (!settings_.memory.enabled || memory_.empty()) return;
     const auto margin = static_cast<float>(settings_.neighbourhood.bin_width);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!valid_[i] || labels[i] == Label::kDynamic) continue;
+    // The answers depend on p's memory voxel and static voxel only: points are visited cell
+    // by cell, so a run of points in the same voxels costs no further hash lookups.
+    VoxelKey memory_key{search::detail::kEmptyVoxelCoordinate, 0, 0};
+    VoxelKey static_key = memory_key;
+    bool holds_long = false, holds_short = false, structure_first = false;
+    for_each_valid_by_cell(scan.size, [&](std::uint32_t i) {
+      if (labels[i] == Label::kDynamic) return;
       const Eigen::Vector3f& p = scan.points[i];
+      const VoxelKey mk = memory_.key_of(p);
+      if (mk != memory_key) {
+        memory_key = mk;
+        holds_long = memory_.holds_for(p, t_now, settings_.memory.duration);
+        holds_short =
+            holds_long && memory_.holds_for(p, t_now, settings_.memory.moving_sensor_duration);
+        static_key.x = search::detail::kEmptyVoxelCoordinate;  // arrival() changed with it
+      }
       const bool short_trail = !sensor_static_ && labels[i] == Label::kStatic;
-      if (!memory_.holds_for(
-              p, t_now,
-              short_trail ? settings_.memory.moving_sensor_duration : settings_.memory.duration))
-        continue;
-      // Structure static since before the mover arrived stays static; a mover that stopped
-      // reads "static" only since after its arrival, and stays dynamic.
-      if (static_voxels_.persistent(p, static_frames) &&
-          static_voxels_.streak_start(p) < memory_.arrival(p) - margin)
-        continue;
+      if (!(short_trail ? holds_short : holds_long)) return;
+      const VoxelKey sk = static_voxels_.key_of(p);
+      if (sk != static_key) {
+        static_key = sk;
+        // Structure static since before the mover arrived stays static; a mover that stopped
+        // reads "static" only since after its arrival, and stays dynamic.
+        structure_first = static_voxels_.persistent(p, static_frames) &&
+                          static_voxels_.streak_start(p) < memory_.arrival(p) - margin;
+      }
+      if (structure_first) return;
       labels[i] = Label::kDynamic;
       ++stats_.memory_dynamic;
+    });
+  }
+
+  /// Call f(i) for every valid point, the points of one query cell together (in index order
+  /// within a cell), so per-voxel lookups of consecutive points hit the same voxel.
+  template <typename F>
+  void for_each_valid_by_cell(std::size_t n, F&& f) const {
+    if (!downsample_) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (valid_[i]) f(static_cast<std::uint32_t>(i));
+      return;
     }
+    for (std::size_t c = 0; c < scan_grid_.num_cells(); ++c)
+      for (const std::uint32_t* m = scan_grid_.cell_begin(c); m != scan_grid_.cell_end(c); ++m)
+        f(*m);
   }
 
   // 5. Pending points are queued, one entry per query cell with its pending members.
@@ -482,8 +510,19 @@ class DynamicDetector {
 
   // 6. The short-term static voxel map: this scan's static evidence and late static releases.
   void update_static_voxels(const ScanView& scan) {
-    for (std::size_t i = 0; i < scan.size; ++i)
+    // Marking is per voxel and in the order of the marks; with the static voxels equal to the
+    // query cells, cell order keeps each voxel's marks in scan order and needs one hash lookup
+    // per cell instead of one per point.
+    const bool same_cells =
+        downsample_ && scan_grid_.inv_cell_size() == static_voxels_.inv_voxel_size();
+    auto mark = [&](std::uint32_t i) {
       if (evidence_static_[i]) static_voxels_.mark(scan.points[i], t_now_);
+    };
+    if (same_cells) {
+      for_each_valid_by_cell(scan.size, mark);
+    } else {
+      for (std::size_t i = 0; i < scan.size; ++i) mark(static_cast<std::uint32_t>(i));
+    }
     for (const ReleasedPoint& r : released_)
       if (r.fate == Fate::kStatic) static_voxels_.mark(r.p, map_.local_time(r.t));
     if (++frames_ % 10 == 0) {

@@ -72,6 +72,8 @@ class MoverMemory {
   }
   /// When the mover's current stay at p began [s] (+infinity if none).
   float arrival(const Eigen::Vector3f& p) const { return voxels_.streak_start(p); }
+  /// The memory voxel of p: every answer above is the same for points of one voxel.
+  VoxelKey key_of(const Eigen::Vector3f& p) const { return voxels_.key_of(p); }
   bool empty() const { return voxels_.empty(); }
   void shift_times(float dt) { voxels_.shift_times(dt); }
   void clear() { voxels_.clear(); }

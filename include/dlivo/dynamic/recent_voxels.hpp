@@ -29,6 +29,7 @@ class RecentVoxels {
     stale_.reserve(voxels);
   }
 
+  float inv_voxel_size() const { return inv_; }
   VoxelKey key_of(const Eigen::Vector3f& p) const {
     return search::voxel_of(p.x(), p.y(), p.z(), inv_);
   }

@@ -378,6 +378,7 @@ class Pipeline {
   void run_gap_images(TimeNs until) {
     if (!last_scan_end_) return;
     const TimeNs after = *last_scan_end_ + s_to_ns(settings_.camera.image_time_tolerance);
+    if (until <= after) return;  // no dropout: the usual case on every IMU sample
     while (const Image* image = camera_->take_gap_image(after, until)) {
       const TimeNs stamp = image->stamp_ns;
       if (!estimator_->predict_to(stamp)) continue;  // not initialised, or the IMU lags

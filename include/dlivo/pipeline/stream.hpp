@@ -9,11 +9,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <utility>
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
 #include <dlivo/core/types.hpp>
+#include <dlivo/pipeline/feed_order.hpp>
 #include <dlivo/pipeline/frame_result.hpp>
 
 namespace dlivo::pipeline {
@@ -191,18 +193,17 @@ class Stream {
   // image before the samples after it: in a LiDAR dropout the pipeline uses it on them).
   void release_until(TimeNs t) {
     std::size_t used = 0;
-    while (true) {
-      const bool imu_left = used < imu_.size() && imu_[used].stamp_ns <= t;
-      const bool image_left = images_.live > 0 && images_.items.front().stamp_ns <= t;
-      if (image_left && (!imu_left || images_.items.front().stamp_ns <= imu_[used].stamp_ns)) {
-        pipeline_.add_image(images_.items.front());
-        pop_front(images_);
-      } else if (imu_left) {
-        pipeline_.add_imu(imu_[used++]);
-      } else {
-        break;
-      }
-    }
+    auto due = [t](TimeNs stamp) {
+      return stamp <= t ? std::optional<TimeNs>(stamp) : std::nullopt;
+    };
+    feed_by_stamp(
+        [&] { return used < imu_.size() ? due(imu_[used].stamp_ns) : std::nullopt; },
+        [&] { return images_.live > 0 ? due(images_.items.front().stamp_ns) : std::nullopt; },
+        [&] { pipeline_.add_imu(imu_[used++]); },
+        [&] {
+          pipeline_.add_image(images_.items.front());
+          pop_front(images_);
+        });
     imu_.erase(imu_.begin(), imu_.begin() + static_cast<std::ptrdiff_t>(used));
     released_ns_ = std::max(released_ns_, t);
   }

@@ -63,6 +63,7 @@ class PointGrid {
   }
 
   float cell_size() const { return cell_size_; }
+  float inv_cell_size() const { return inv_; }
   std::size_t num_cells() const { return cell_keys_.size(); }
   std::size_t num_points() const { return members_.size(); }
   /// Cell of point i, -1 if it was masked out.
