@@ -157,3 +157,56 @@ TEST_CASE("correcting a scan moves its queued entries, flushing discards all") {
   CHECK(q.empty());
   CHECK(released.size() == 4);
 }
+
+TEST_CASE("over its per-frame limit the queue reads the oldest entries, the others wait") {
+  DelayedQueueSettings s;
+  s.max_evaluations = 2;
+  s.max_retries = 3;
+  DelayedQueue q(s);
+  std::vector<ReleasedPoint> released;
+  for (std::uint32_t k = 0; k < 5; ++k) {
+    const auto m = members(10 * k, 1);
+    q.push(entry(k, static_cast<float>(k)), m.data(), m.size(), released);
+  }
+  std::vector<std::uint64_t> read;
+  auto retry_all = [&](const PendingEntry& e) {
+    read.push_back(e.scan_id);
+    return Decision::kRetry;
+  };
+  q.process(retry_all, released);
+  CHECK(read == std::vector<std::uint64_t>{0, 1});
+  CHECK(q.deferred() == 3);
+  CHECK(q.size() == 5);
+  // The waiting entries kept their retries: every entry is still read 3 times before it is
+  // discarded, however long it waited.
+  std::vector<int> reads(5, 0);
+  for (int frame = 0; frame < 20 && !q.empty(); ++frame) {
+    read.clear();
+    q.process(retry_all, released);
+    for (const std::uint64_t id : read) ++reads[id];
+  }
+  CHECK(q.empty());
+  CHECK(reads == std::vector<int>{2, 2, 3, 3, 3});  // 0 and 1 were read once above
+  CHECK(released.size() == 5);
+  for (const ReleasedPoint& r : released) CHECK(r.fate == Fate::kDiscarded);
+}
+
+TEST_CASE("a queue without a per-frame limit reads every entry at every frame") {
+  DelayedQueueSettings s;
+  s.max_evaluations = 0;
+  DelayedQueue q(s);
+  std::vector<ReleasedPoint> released;
+  for (std::uint32_t k = 0; k < 5000; ++k) {
+    const auto m = members(k, 1);
+    q.push(entry(k, 0.0f), m.data(), m.size(), released);
+  }
+  std::size_t reads = 0;
+  q.process(
+      [&](const PendingEntry&) {
+        ++reads;
+        return Decision::kRetry;
+      },
+      released);
+  CHECK(reads == 5000);
+  CHECK(q.deferred() == 0);
+}
