@@ -1391,12 +1391,6 @@ struct DelayedQueueSettings {
   int max_retries = 6;               ///< re-evaluations after the first one [count]
   std::size_t max_entries = 40000;   ///< queued query points [count]
   std::size_t max_members = 400000;  ///< dense points they stand for [count]
-  /// Re-evaluations per frame [count]; 0: no limit. The entries beyond it, the newest, wait
-  /// for a later frame with their retries unspent. In steady state far fewer are queued;
-  /// the limit spreads the backlog of a window that has just filled (after start-up or a
-  /// LiDAR dropout every point of the first scans waits) over several frames, instead of one
-  /// frame re-reading all of it.
-  std::size_t max_evaluations = 4000;
 };
 
 /// One dense point represented by a queued query.
@@ -1469,31 +1463,24 @@ class DelayedQueue {
     return true;
   }
 
-  /// Re-evaluate the queued entries, oldest first and at most max_evaluations of them, with
-  /// `evaluate(const PendingEntry&) -> Decision`. Decided entries release their members with
-  /// that fate; an undecided entry that has used its last retry is discarded; entries beyond
-  /// the limit wait, their retries unspent. Survivors stay in arrival order.
+  /// Re-evaluate every queued entry with `evaluate(const PendingEntry&) -> Decision`.
+  /// Decided entries release their members with that fate; an undecided entry that has used
+  /// its last retry is discarded. Survivors stay in arrival order.
   template <typename Evaluate>
   void process(Evaluate&& evaluate, std::vector<ReleasedPoint>& released) {
     std::size_t out = 0, member_out = 0;
-    std::size_t budget = settings_.max_evaluations > 0 ? settings_.max_evaluations : size();
-    deferred_ = 0;
     for (std::size_t i = head_; i < entries_.size(); ++i) {
       PendingEntry e = entries_[i];
+      const Decision d = evaluate(static_cast<const PendingEntry&>(e));
+      ++e.retries;
       Fate fate = Fate::kDiscarded;
-      bool keep = true;
-      if (budget == 0) {
-        ++deferred_;
+      bool keep = false;
+      if (d == Decision::kStatic) {
+        fate = Fate::kStatic;
+      } else if (d == Decision::kDynamic) {
+        fate = Fate::kDynamic;
       } else {
-        --budget;
-        const Decision d = evaluate(static_cast<const PendingEntry&>(e));
-        ++e.retries;
-        if (d == Decision::kStatic) {
-          fate = Fate::kStatic;
-        } else if (d == Decision::kDynamic) {
-          fate = Fate::kDynamic;
-        }
-        keep = d == Decision::kRetry && e.retries < settings_.max_retries;
+        keep = e.retries < settings_.max_retries;
       }
       if (!keep) {
         for (std::size_t m = 0; m < e.member_count; ++m)
@@ -1512,9 +1499,6 @@ class DelayedQueue {
     head_ = 0;
     member_head_ = 0;
   }
-
-  /// Entries the last process() left for a later frame (over max_evaluations) [count].
-  std::size_t deferred() const { return deferred_; }
 
   /// Apply a rigid correction to the entries of scan `scan_id` (delta = T_new * T_old^-1).
   void correct_scan(std::uint64_t scan_id, const Eigen::Isometry3d& delta) {
@@ -1586,7 +1570,6 @@ class DelayedQueue {
   std::vector<PendingMember> members_;
   std::size_t head_ = 0;         ///< entries before it were discarded to make room
   std::size_t member_head_ = 0;  ///< members before it belong to discarded entries
-  std::size_t deferred_ = 0;
 };
 
 }  // namespace dlivo::dynamic
@@ -3512,7 +3495,6 @@ struct FrameStats {
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
-  std::size_t queue_deferred = 0;  ///< queued entries left for a later frame (the queue's limit)
   ConsistencyStats consistency;
   double map_ms = 0;    ///< short-term map update (and correct_current)
   double queue_ms = 0;  ///< delayed re-evaluation
@@ -3604,7 +3586,6 @@ class DynamicDetector {
       stats_.pending += l == Label::kPending;
     }
     stats_.queue_entries = queue_.size();
-    stats_.queue_deferred = settings_.time_delayed ? queue_.deferred() : 0;
     stats_.queue_members = queue_.num_members();
     stats_.released = released_.size();
     stats_.map_ms = ms(t_start, t_map);

@@ -47,7 +47,6 @@ struct FrameStats {
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
-  std::size_t queue_deferred = 0;  ///< queued entries left for a later frame (the queue's limit)
   ConsistencyStats consistency;
   double map_ms = 0;    ///< short-term map update (and correct_current)
   double queue_ms = 0;  ///< delayed re-evaluation
@@ -139,7 +138,6 @@ class DynamicDetector {
       stats_.pending += l == Label::kPending;
     }
     stats_.queue_entries = queue_.size();
-    stats_.queue_deferred = settings_.time_delayed ? queue_.deferred() : 0;
     stats_.queue_members = queue_.num_members();
     stats_.released = released_.size();
     stats_.map_ms = ms(t_start, t_map);
