@@ -2389,13 +2389,6 @@ class ShortTermMap {
     return any;
   }
 
-  /// Scans in the window that hold at least one point with a finite time [count].
-  std::size_t scans_with_points() const {
-    std::size_t n = 0;
-    for (const ScanInfo& s : scans_) n += s.has_points ? 1 : 0;
-    return n;
-  }
-
   /// Time between the oldest and the newest scan end in the window [s] (0 with one scan).
   double history() const {
     return scans_.empty() ? 0.0 : scans_.back().end_time - scans_.front().end_time;
@@ -3454,21 +3447,13 @@ class StClassifier {
   /// Whether the bin cap makes K neighbours impossible for a query at t_query: the stored
   /// points span too few temporal bins (a window still filling, after start-up or a gap), so
   /// every search would widen to its threshold, at its costliest, and come back short.
-  ///
-  /// Near a query each scan holds the points taken as its sweep passed the query's direction,
-  /// one bin's worth, so the window's scans bound the bins too. That bound is not strict: by
-  /// the seam where a sweep ends next to where it began, one scan reaches two bins. Such
-  /// points wait one more frame in the delayed queue (only with TD, only while the window
-  /// holds fewer than K / cap scans), and the frame that would have searched every query to
-  /// its threshold costs nothing.
   bool cannot_fill(const ShortTermMap& map, float t_query) const {
     if (knn_.max_per_bin <= 0) return false;
     float first = 0.0f, last = 0.0f;
     if (!map.point_time_range(first, last)) return true;
     const float inv = 1.0f / knn_.bin_width;
-    const int span =
+    const int bins =
         search::temporal_bin(last, t_query, inv) - search::temporal_bin(first, t_query, inv) + 1;
-    const int bins = std::min(span, static_cast<int>(map.scans_with_points()));
     return bins * knn_.max_per_bin < knn_.k;
   }
 

@@ -118,34 +118,27 @@ TEST_CASE("a window of too few sweeps for K capped neighbours is unknown without
   dlivo::search::TimedKnnParams params;
   params.k = s.neighbourhood.k;
   params.max_per_bin = static_cast<int>(s.neighbourhood.max_bin_share * s.neighbourhood.k);
+  params.max_radius = 10.0f;  // no distance limit: only the bins keep the search short
   for (int k = 0; k < 5; ++k) {
     const dlivo_test::Scan scan = dlivo_test::render(scene, k, 2);
     map.insert_scan(scan.points.data(), scan.times.data(), nullptr, scan.points.size(), scan.origin,
                     scan.end_time);
-    std::size_t skipped = 0, searched = 0, fillable_skipped = 0;
+    std::size_t skipped = 0, searched = 0;
     for (std::size_t i = 0; i < scan.points.size(); i += 11) {
       const float t = map.local_time(scan.times[i]);
       const auto ev = classifier.evaluate(map, scan.points[i], t, scan.origin.cast<float>(), true);
-      // The classifier's own search: up to the farthest-neighbour threshold.
-      const double range = (scan.points[i] - scan.origin.cast<float>()).norm();
-      params.max_radius = static_cast<float>(max_neighbour_distance(s.neighbourhood, range));
       const int n = dlivo::search::timed_knn(map.grid(), scan.points[i], t, params, nb);
       if (n < params.k) CHECK(ev.state == PointState::kUnknown);  // the search agrees
       if (ev.neighbours == 0) {
         CHECK(ev.reason == Reason::kTooFewNeighbours);
-        fillable_skipped += n == params.k;
+        CHECK(n < params.k);
         ++skipped;
       } else {
         ++searched;
       }
     }
     CAPTURE(k);
-    CAPTURE(fillable_skipped);
-    CAPTURE(skipped);
-    if (k < 3) CHECK(searched == 0);  // three sweeps give about three bins near a point
-    // Only by the seam, where a sweep's end meets its start, can three sweeps fill K.
-    if (k == 2) CHECK(static_cast<double>(fillable_skipped) < 0.03 * static_cast<double>(skipped));
-    if (k < 2) CHECK(fillable_skipped == 0);  // one or two sweeps touch at most 3 bins
-    if (k == 4) CHECK(skipped == 0);          // five sweeps can fill K
+    if (k < 2) CHECK(searched == 0);  // one or two sweeps touch at most 3 bins: 6 x 3 < 20
+    if (k == 4) CHECK(skipped == 0);  // five sweeps can fill K
   }
 }

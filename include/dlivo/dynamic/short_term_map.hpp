@@ -156,13 +156,6 @@ class ShortTermMap {
     return any;
   }
 
-  /// Scans in the window that hold at least one point with a finite time [count].
-  std::size_t scans_with_points() const {
-    std::size_t n = 0;
-    for (const ScanInfo& s : scans_) n += s.has_points ? 1 : 0;
-    return n;
-  }
-
   /// Time between the oldest and the newest scan end in the window [s] (0 with one scan).
   double history() const {
     return scans_.empty() ? 0.0 : scans_.back().end_time - scans_.front().end_time;

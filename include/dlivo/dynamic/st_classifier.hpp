@@ -141,21 +141,13 @@ class StClassifier {
   /// Whether the bin cap makes K neighbours impossible for a query at t_query: the stored
   /// points span too few temporal bins (a window still filling, after start-up or a gap), so
   /// every search would widen to its threshold, at its costliest, and come back short.
-  ///
-  /// Near a query each scan holds the points taken as its sweep passed the query's direction,
-  /// one bin's worth, so the window's scans bound the bins too. That bound is not strict: by
-  /// the seam where a sweep ends next to where it began, one scan reaches two bins. Such
-  /// points wait one more frame in the delayed queue (only with TD, only while the window
-  /// holds fewer than K / cap scans), and the frame that would have searched every query to
-  /// its threshold costs nothing.
   bool cannot_fill(const ShortTermMap& map, float t_query) const {
     if (knn_.max_per_bin <= 0) return false;
     float first = 0.0f, last = 0.0f;
     if (!map.point_time_range(first, last)) return true;
     const float inv = 1.0f / knn_.bin_width;
-    const int span =
+    const int bins =
         search::temporal_bin(last, t_query, inv) - search::temporal_bin(first, t_query, inv) + 1;
-    const int bins = std::min(span, static_cast<int>(map.scans_with_points()));
     return bins * knn_.max_per_bin < knn_.k;
   }
 
