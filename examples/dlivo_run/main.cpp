@@ -103,9 +103,7 @@ void feed_until(Reader& reader, PipelineT& pipeline, FeedCursor& next, dlivo::Ti
                 dlivo::TimeNs image_until, dlivo::pipeline::FrameTiming& io_timing) {
   const std::vector<dlivo::ImuSample>& imu = reader.imu();
   const std::size_t images = reader.has_camera() ? reader.num_images() : 0;
-  auto due = [](dlivo::TimeNs stamp, dlivo::TimeNs until) {
-    return stamp <= until ? std::optional<dlivo::TimeNs>(stamp) : std::nullopt;
-  };
+  using dlivo::pipeline::due;
   dlivo::pipeline::feed_by_stamp(
       [&] { return next.imu < imu.size() ? due(imu[next.imu].stamp_ns, imu_until) : std::nullopt; },
       [&] {

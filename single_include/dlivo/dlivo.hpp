@@ -12902,6 +12902,12 @@ class CameraBranch {
 
 namespace dlivo::pipeline {
 
+/// The stamp of a source's next item if it is due by `until` (inclusive), else nothing: what
+/// `feed_by_stamp`'s sources return when they are fed up to a time limit.
+inline std::optional<TimeNs> due(TimeNs stamp, TimeNs until) {
+  return stamp <= until ? std::optional<TimeNs>(stamp) : std::nullopt;
+}
+
 /// Feeds two time-ordered sources merged by stamp until neither has an item to give.
 /// `next_imu()` / `next_image()` return the stamp of the source's next item that may be fed
 /// now (std::nullopt when there is none, e.g. past the caller's time limit); `feed_imu()` /
@@ -14685,12 +14691,9 @@ class Stream {
   // image before the samples after it: in a LiDAR dropout the pipeline uses it on them).
   void release_until(TimeNs t) {
     std::size_t used = 0;
-    auto due = [t](TimeNs stamp) {
-      return stamp <= t ? std::optional<TimeNs>(stamp) : std::nullopt;
-    };
     feed_by_stamp(
-        [&] { return used < imu_.size() ? due(imu_[used].stamp_ns) : std::nullopt; },
-        [&] { return images_.live > 0 ? due(images_.items.front().stamp_ns) : std::nullopt; },
+        [&] { return used < imu_.size() ? due(imu_[used].stamp_ns, t) : std::nullopt; },
+        [&] { return images_.live > 0 ? due(images_.items.front().stamp_ns, t) : std::nullopt; },
         [&] { pipeline_.add_imu(imu_[used++]); },
         [&] {
           pipeline_.add_image(images_.items.front());

@@ -74,9 +74,8 @@ FaultRun run_faulty(
     // merged with the IMU by stamp as a driver feeds them.
     dlivo::pipeline::feed_by_stamp(
         [&]() -> std::optional<dlivo::TimeNs> {
-          if (next_imu < imu.size() && imu[next_imu].stamp_ns <= scan.scan.end_ns)
-            return imu[next_imu].stamp_ns;
-          return std::nullopt;
+          if (next_imu >= imu.size()) return std::nullopt;
+          return dlivo::pipeline::due(imu[next_imu].stamp_ns, scan.scan.end_ns);
         },
         [&]() -> std::optional<dlivo::TimeNs> {
           if (gen.has_camera() && next_image <= k) return gen.scan_end_ns(next_image);

@@ -18,8 +18,8 @@ std::vector<std::string> merged(const std::vector<dlivo::TimeNs>& imu,
   std::size_t i = 0, c = 0;
   auto due = [](const std::vector<dlivo::TimeNs>& v, std::size_t k,
                 dlivo::TimeNs until) -> std::optional<dlivo::TimeNs> {
-    if (k < v.size() && v[k] <= until) return v[k];
-    return std::nullopt;
+    if (k >= v.size()) return std::nullopt;
+    return dlivo::pipeline::due(v[k], until);
   };
   dlivo::pipeline::feed_by_stamp([&] { return due(imu, i, imu_until); },
                                  [&] { return due(images, c, image_until); },
@@ -29,6 +29,12 @@ std::vector<std::string> merged(const std::vector<dlivo::TimeNs>& imu,
 }
 
 }  // namespace
+
+TEST_CASE("due gives the stamp up to and including the limit, nothing after it") {
+  CHECK(dlivo::pipeline::due(10, 10) == std::optional<dlivo::TimeNs>(10));
+  CHECK(dlivo::pipeline::due(9, 10) == std::optional<dlivo::TimeNs>(9));
+  CHECK_FALSE(dlivo::pipeline::due(11, 10).has_value());
+}
 
 TEST_CASE("feed_by_stamp merges by stamp, an image before a sample of the same stamp") {
   const auto order = merged({10, 20, 30, 40}, {20, 35}, 100, 100);

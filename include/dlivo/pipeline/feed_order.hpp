@@ -13,6 +13,12 @@
 
 namespace dlivo::pipeline {
 
+/// The stamp of a source's next item if it is due by `until` (inclusive), else nothing: what
+/// `feed_by_stamp`'s sources return when they are fed up to a time limit.
+inline std::optional<TimeNs> due(TimeNs stamp, TimeNs until) {
+  return stamp <= until ? std::optional<TimeNs>(stamp) : std::nullopt;
+}
+
 /// Feeds two time-ordered sources merged by stamp until neither has an item to give.
 /// `next_imu()` / `next_image()` return the stamp of the source's next item that may be fed
 /// now (std::nullopt when there is none, e.g. past the caller's time limit); `feed_imu()` /

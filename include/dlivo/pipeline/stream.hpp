@@ -193,12 +193,9 @@ class Stream {
   // image before the samples after it: in a LiDAR dropout the pipeline uses it on them).
   void release_until(TimeNs t) {
     std::size_t used = 0;
-    auto due = [t](TimeNs stamp) {
-      return stamp <= t ? std::optional<TimeNs>(stamp) : std::nullopt;
-    };
     feed_by_stamp(
-        [&] { return used < imu_.size() ? due(imu_[used].stamp_ns) : std::nullopt; },
-        [&] { return images_.live > 0 ? due(images_.items.front().stamp_ns) : std::nullopt; },
+        [&] { return used < imu_.size() ? due(imu_[used].stamp_ns, t) : std::nullopt; },
+        [&] { return images_.live > 0 ? due(images_.items.front().stamp_ns, t) : std::nullopt; },
         [&] { pipeline_.add_imu(imu_[used++]); },
         [&] {
           pipeline_.add_image(images_.items.front());
