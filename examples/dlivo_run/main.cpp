@@ -148,8 +148,11 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   if (o.vio_sigma > 0) settings.camera.vio.update.intensity_sigma = o.vio_sigma;
   dlivo::pipeline::Pipeline<> pipeline(reader.calibration(), settings, std::move(known));
 
+  // A point may wait out its retries in the queue and then the visibility test, which can
+  // relabel it dynamic: its scan's labels stay open until both are over.
+  const int visibility_wait = settings.visibility.enabled ? settings.visibility.hold_frames : 0;
   const std::size_t label_window =
-      static_cast<std::size_t>(settings.detector.queue.max_retries) + 3;
+      static_cast<std::size_t>(settings.detector.queue.max_retries + visibility_wait) + 3;
   dlivo_run::RunOutputs outputs(o.out, label_window);
   dlivo_run::Summary summary(input, o.out, settings, pipeline.uses_known_poses());
 

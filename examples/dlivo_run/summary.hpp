@@ -129,7 +129,7 @@ class Summary {
 
  private:
   void add_counts(const dlivo::pipeline::FrameCounts& c) {
-    dynamic_ += c.late_dynamic;
+    dynamic_ += c.late_dynamic + c.map_seen_through;  // seen-through points turn dynamic
     late_static_ += c.late_static;
     discarded_ += c.discarded;
     camera_colored_ += c.camera_colored;

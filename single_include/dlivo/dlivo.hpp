@@ -13011,7 +13011,8 @@ inline double median(std::vector<double> values) {
 
 namespace dlivo::pipeline {
 
-/// A label of an earlier scan decided during this frame (a point that waited in the queue).
+/// A label of an earlier scan decided during this frame: a point that waited in the delayed
+/// queue, or a static point that later scans saw through (it is relabelled dynamic).
 struct LateLabel {
   std::uint64_t scan_id = 0;      ///< the scan's id (its position in the input order)
   std::uint32_t input_index = 0;  ///< the point's index in that scan's input
@@ -13028,6 +13029,7 @@ struct FrameCounts {
   std::size_t residuals = 0;   ///< point-to-plane residuals of the LIO update
   std::size_t map_points = 0;  ///< points added to the output map
   /// Points taken back before they reached the output map: later scans saw through them.
+  /// Each is relabelled dynamic in late_labels.
   std::size_t map_seen_through = 0;
   std::size_t camera_colored = 0;  ///< of those, coloured from the camera image
 };
@@ -14063,6 +14065,18 @@ class Pipeline {
   const map::ColoredMap& output_map() const { return output_map_; }
 
  private:
+  /// A point's place in the input: its scan and its index there.
+  struct PointOrigin {
+    std::uint64_t scan_id = 0;
+    std::uint32_t input_index = 0;
+  };
+  /// An output-map point waiting for the visibility test, with where it came from (a point
+  /// seen through is relabelled).
+  struct HeldPoint {
+    map::ColoredPoint point;
+    PointOrigin origin;
+  };
+
   /// Where each valid point of a recent scan came from, to map late fates to input indices.
   struct ScanIndex {
     std::uint64_t scan_id = 0;
@@ -14314,7 +14328,7 @@ class Pipeline {
       if (label == PointLabel::kDynamic) ++result_.counts.dynamic;
       if (labels_[i] == dynamic::Label::kPending) ++result_.counts.pending;
       if (label != PointLabel::kStatic) continue;
-      add_to_output_map(correction * world_[i], intensity_[i]);
+      add_to_output_map(correction * world_[i], intensity_[i], {next_scan_id_, input_index_[i]});
     }
     if (settings_.dynamic) collect_released();
     if (estimator_) {
@@ -14371,10 +14385,14 @@ class Pipeline {
     publish(kept_, dropped_);
   }
 
-  void publish(const std::vector<map::ColoredPoint>& kept,
-               const std::vector<map::ColoredPoint>& dropped) {
-    for (const map::ColoredPoint& p : kept) emit(p);
-    for (const map::ColoredPoint& p : dropped) output_map_.forget(p.p);
+  /// A seen-through point was a mover the detector missed: its voxel is freed and its label
+  /// turns dynamic, so the labels agree with the map.
+  void publish(const std::vector<HeldPoint>& kept, const std::vector<HeldPoint>& dropped) {
+    for (const HeldPoint& h : kept) emit(h.point);
+    for (const HeldPoint& h : dropped) {
+      output_map_.forget(h.point.p);
+      result_.late_labels.push_back({h.origin.scan_id, h.origin.input_index, PointLabel::kDynamic});
+    }
     result_.counts.map_seen_through += dropped.size();
   }
 
@@ -14394,7 +14412,7 @@ class Pipeline {
       if (r.fate == dynamic::Fate::kStatic) {
         ++result_.counts.late_static;
         late_static_.push_back(r.p);
-        add_to_output_map(r.p, -1.0f, true);
+        add_to_output_map(r.p, -1.0f, {r.scan_id, scan->input_index[r.index]}, true);
       } else if (r.fate == dynamic::Fate::kDynamic) {
         ++result_.counts.late_dynamic;
       } else {
@@ -14404,7 +14422,8 @@ class Pipeline {
   }
 
   /// `late`: a point decided late (it waited in the queue; it always waits here too).
-  void add_to_output_map(const Eigen::Vector3f& p, float intensity, bool late = false) {
+  void add_to_output_map(const Eigen::Vector3f& p, float intensity, const PointOrigin& origin,
+                         bool late = false) {
     if (!output_map_.try_insert(p)) return;
     map::ColoredPoint cp;
     cp.p = p;
@@ -14413,7 +14432,7 @@ class Pipeline {
     else
       cp.rgb = gray_from_intensity(intensity);
     if (waits(p, late))
-      visibility_.hold(cp, p);
+      visibility_.hold({cp, origin}, p);
     else
       emit(cp);
   }
@@ -14460,7 +14479,7 @@ class Pipeline {
   std::unique_ptr<CameraBranch<CameraModel>> camera_;
   dynamic::DynamicDetector<> detector_;
   map::ColoredMap output_map_;
-  map::VisibilityFilter<map::ColoredPoint> visibility_;
+  map::VisibilityFilter<HeldPoint> visibility_;
   lidar::RangeFilterSettings range_;
 
   std::optional<TimeNs> clock_origin_;
@@ -14480,7 +14499,7 @@ class Pipeline {
   std::vector<Eigen::Vector3f> late_static_;
   std::vector<Eigen::Vector3f> static_W_, masked_W_;
   std::vector<Eigen::Vector3f> returns_W_;
-  std::vector<map::ColoredPoint> kept_, dropped_;
+  std::vector<HeldPoint> kept_, dropped_;
   search::VoxelHashMap<std::uint8_t> dynamic_cells_, near_dynamic_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
   bool map_built_this_frame_ = false;

@@ -1,12 +1,13 @@
 // The output map's visibility filter in the composed pipeline: on a fixed sensor's office
 // sequence with pedestrians, waiting for later scans removes most of the mover points the
-// detector let into the map, and takes no static structure with them.
+// detector let into the map, takes no static structure with them, and relabels them dynamic.
 #include <doctest/doctest.h>
 #include <dlivo/eval/voxel_metrics.hpp>
 #include <dlivo/pipeline.hpp>
 #include <dlivo/sim/generator.hpp>
 #include <dlivo/sim/point_union.hpp>
 
+#include <cstdint>
 #include <vector>
 
 namespace {
@@ -15,6 +16,9 @@ struct MapScore {
   dlivo::eval::VoxelMetrics voxels;
   std::size_t seen_through = 0;  ///< points the filter took back
   std::size_t map_points = 0;
+  std::size_t relabelled = 0;         ///< late labels turning a static point dynamic
+  std::size_t relabelled_movers = 0;  ///< of those, points of a mover in the ground truth
+  std::size_t relabel_errors = 0;     ///< late dynamic labels of points not labelled static
 };
 
 MapScore run_fixed_office(bool visibility) {
@@ -36,9 +40,21 @@ MapScore run_fixed_office(bool visibility) {
   dlivo::sim::PointUnion truth_static(0.01);
   std::vector<Eigen::Vector3f> map;
   MapScore out;
+  std::vector<std::vector<std::uint8_t>> labels, truth;
   auto collect = [&](const dlivo::pipeline::FrameResult& f) {
     for (const auto& p : f.new_map_points) map.push_back(p.p);
     out.seen_through += f.counts.map_seen_through;
+    // The queue's late fates come first; a seen-through point is one labelled static.
+    for (const auto& late : f.late_labels) {
+      std::uint8_t& label = labels.at(late.scan_id).at(late.input_index);
+      if (late.label == dlivo::PointLabel::kDynamic && label == 0) {
+        ++out.relabelled;
+        out.relabelled_movers += truth[late.scan_id][late.input_index] != 0;
+      } else if (late.label == dlivo::PointLabel::kDynamic && label != 2) {
+        ++out.relabel_errors;
+      }
+      label = static_cast<std::uint8_t>(late.label);
+    }
   };
   // The reference holds the static returns as measured (placed with the true pose), as
   // dlivo_sim's gt/static_points.pcd does: the metrics then score the filtering, not the noise.
@@ -53,7 +69,10 @@ MapScore run_fixed_office(bool visibility) {
       truth_static.add(
           (gen.pose_at(t).isometry() * (T_imu_lidar * pt.p.cast<double>())).cast<float>());
     }
-    collect(pipeline.process(scan.scan));
+    truth.push_back(scan.labels);
+    const dlivo::pipeline::FrameResult& frame = pipeline.process(scan.scan);
+    labels.push_back(frame.labels);
+    collect(frame);
   }
   collect(pipeline.finish());
   dlivo::eval::VoxelMetricsSettings vs;
@@ -78,4 +97,16 @@ TEST_CASE("map points that later scans see through are left out: movers go, stru
   // Most of the mover residue goes; the static structure keeps its coverage.
   CHECK(with.voxels.rnr < 0.6 * without.voxels.rnr);
   CHECK(with.voxels.srr <= without.voxels.srr + 0.002);
+}
+
+TEST_CASE("a map point seen through later is relabelled dynamic in its own scan's labels") {
+  const MapScore with = run_fixed_office(true);
+  MESSAGE("fixed office 4 s: " << with.relabelled << " static points relabelled dynamic, "
+                               << with.relabelled_movers << " of them on a mover");
+  REQUIRE(with.seen_through > 100);
+  // Every point taken back from the map, and no other, turns dynamic in its scan's labels.
+  CHECK(with.relabelled == with.seen_through);
+  CHECK(with.relabel_errors == 0);
+  // They are the movers the detector let through, not structure.
+  CHECK(with.relabelled_movers >= 0.9 * static_cast<double>(with.relabelled));
 }

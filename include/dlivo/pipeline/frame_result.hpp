@@ -16,7 +16,8 @@
 
 namespace dlivo::pipeline {
 
-/// A label of an earlier scan decided during this frame (a point that waited in the queue).
+/// A label of an earlier scan decided during this frame: a point that waited in the delayed
+/// queue, or a static point that later scans saw through (it is relabelled dynamic).
 struct LateLabel {
   std::uint64_t scan_id = 0;      ///< the scan's id (its position in the input order)
   std::uint32_t input_index = 0;  ///< the point's index in that scan's input
@@ -33,6 +34,7 @@ struct FrameCounts {
   std::size_t residuals = 0;   ///< point-to-plane residuals of the LIO update
   std::size_t map_points = 0;  ///< points added to the output map
   /// Points taken back before they reached the output map: later scans saw through them.
+  /// Each is relabelled dynamic in late_labels.
   std::size_t map_seen_through = 0;
   std::size_t camera_colored = 0;  ///< of those, coloured from the camera image
 };

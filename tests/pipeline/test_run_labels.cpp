@@ -1,0 +1,99 @@
+// dlivo_run's label files take the late labels: a map point that later scans see through turns
+// dynamic in its own scan's file, written up to two seconds after that scan.
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct LabelToolRun {
+  int status = -1;
+  std::string output;  ///< stdout and stderr together
+};
+
+LabelToolRun run_label_tool(const fs::path& exe, const std::string& args) {
+  LabelToolRun r;
+  const std::string cmd = "'" + exe.string() + "' " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+nlohmann::json read_json_file(const fs::path& path) {
+  std::ifstream f(path);
+  REQUIRE_MESSAGE(f.good(), path.string());
+  return nlohmann::json::parse(f);
+}
+
+}  // namespace
+
+TEST_CASE("dlivo_run: points seen through later are relabelled dynamic in the label files") {
+  const fs::path bin(DLIVO_BIN_DIR);
+  std::error_code ec;
+  for (const char* tool : {"dlivo_sim", "dlivo_run", "dlivo_eval"})
+    if (!fs::is_regular_file(bin / tool, ec)) {
+      MESSAGE(tool << " not built: skipping");
+      return;
+    }
+  const fs::path dir = fs::temp_directory_path() / ("dlivo_run_labels_" + std::to_string(getpid()));
+  fs::remove_all(dir, ec);
+  const fs::path seq = dir / "seq";
+  const LabelToolRun sim = run_label_tool(
+      bin / "dlivo_sim", "--scene office --motion fixed --seconds 4 --seed 2 --no-camera --out '" +
+                             seq.string() + "'");
+  REQUIRE_MESSAGE(sim.status == 0, sim.output);
+
+  // The same run with and without the visibility filter: the detector's labels are the same,
+  // so the filter's relabelling is the whole difference between the two label folders.
+  struct Scored {
+    nlohmann::json summary, labels;
+  };
+  auto run_and_score = [&](const std::string& name, const std::string& flags) {
+    const fs::path out = dir / name;
+    const LabelToolRun run =
+        run_label_tool(bin / "dlivo_run", "'" + seq.string() + "' --poses '" +
+                                              (seq / "gt" / "trajectory_imu.tum").string() +
+                                              "' --out '" + out.string() + "' -q " + flags);
+    REQUIRE_MESSAGE(run.status == 0, run.output);
+    const LabelToolRun eval =
+        run_label_tool(bin / "dlivo_eval", "'" + out.string() + "' '" + seq.string() + "' --json");
+    REQUIRE_MESSAGE(eval.status == 0, eval.output);
+    return Scored{read_json_file(out / "summary.json"),
+                  nlohmann::json::parse(eval.output)["labels"]};
+  };
+  const Scored with = run_and_score("with", "");
+  const Scored without = run_and_score("without", "--no-visibility");
+
+  const auto seen_through = with.summary["map_points_seen_through"].get<long>();
+  MESSAGE("fixed office 4 s: " << seen_through << " map points seen through; true positives "
+                               << without.labels["tp"] << " -> " << with.labels["tp"] << ", recall "
+                               << without.labels["recall"] << " -> " << with.labels["recall"]);
+  REQUIRE(seen_through > 100);
+  CHECK(without.summary["map_points_seen_through"].get<long>() == 0);
+  CHECK(with.summary["dynamic_points"].get<long>() ==
+        without.summary["dynamic_points"].get<long>() + seen_through);
+  // Every relabelled point reached its scan's file (none fell out of the window of open
+  // files), and they are the movers the detector missed.
+  const long tp_gain = with.labels["tp"].get<long>() - without.labels["tp"].get<long>();
+  const long fp_gain = with.labels["fp"].get<long>() - without.labels["fp"].get<long>();
+  CHECK(tp_gain + fp_gain == seen_through);
+  CHECK(tp_gain >= 0.9 * static_cast<double>(seen_through));
+  CHECK(with.labels["recall"].get<double>() > without.labels["recall"].get<double>());
+  fs::remove_all(dir, ec);
+}
