@@ -959,23 +959,17 @@ class PointGrid {
   template <typename F>
   void for_each_in_radius(const Eigen::Vector3f& q, float radius, F&& f) const {
     const float r2 = radius * radius;
-    const VoxelKey lo = voxel_of(q.x() - radius, q.y() - radius, q.z() - radius, inv_);
-    const VoxelKey hi = voxel_of(q.x() + radius, q.y() + radius, q.z() + radius, inv_);
-    for (std::int32_t z = lo.z; z <= hi.z; ++z)
-      for (std::int32_t y = lo.y; y <= hi.y; ++y)
-        for (std::int32_t x = lo.x; x <= hi.x; ++x) {
-          const std::int32_t c = find_cell({x, y, z});
-          if (c < 0) continue;
-          for (const std::uint32_t* m = cell_begin(static_cast<std::size_t>(c));
-               m != cell_end(static_cast<std::size_t>(c)); ++m) {
-            const float d2 = (points_[*m] - q).squaredNorm();
-            if (d2 <= r2) f(*m, d2);
-          }
-        }
+    any_cell_in_box(q, radius, [&](std::size_t c) {
+      for (const std::uint32_t* m = cell_begin(c); m != cell_end(c); ++m) {
+        const float d2 = (points_[*m] - q).squaredNorm();
+        if (d2 <= r2) f(*m, d2);
+      }
+      return false;  // visit every cell
+    });
   }
 
   /// Whether pred(cell id) holds for some non-empty cell that the box q +- radius touches
-  /// (every cell for_each_in_radius would visit); stops at the first that does.
+  /// (the cells for_each_in_radius visits); stops at the first that does.
   template <typename Pred>
   bool any_cell_in_box(const Eigen::Vector3f& q, float radius, Pred&& pred) const {
     const VoxelKey lo = voxel_of(q.x() - radius, q.y() - radius, q.z() - radius, inv_);
@@ -11122,8 +11116,12 @@ class DynamicMask {
   /// One more cover of the pixels [x0, x1] x [y0, y1], as corner marks (see finish()).
   void cover(int x0, int y0, int x1, int y1) {
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
-    covers_.resize(stride * static_cast<std::size_t>(height_ + 1), 0);
-    any_cover_ = true;
+    if (!any_cover_) {
+      // The frame's first cover sizes the marks (begin() left them zero): frames without
+      // margins never touch them.
+      covers_.resize(stride * static_cast<std::size_t>(height_ + 1), 0);
+      any_cover_ = true;
+    }
     covers_[static_cast<std::size_t>(y0) * stride + x0] += 1;
     covers_[static_cast<std::size_t>(y0) * stride + x1 + 1] -= 1;
     covers_[static_cast<std::size_t>(y1 + 1) * stride + x0] -= 1;

@@ -21,7 +21,9 @@ struct MapScore {
   std::size_t relabel_errors = 0;     ///< late dynamic labels of points not labelled static
 };
 
-MapScore run_fixed_office(bool visibility) {
+/// `near_dynamic_cell` / `near_pending`: the narrower waiting rule (0: every new point waits).
+MapScore run_fixed_office(bool visibility, double near_dynamic_cell = 0.0,
+                          bool near_pending = false) {
   dlivo::sim::SequenceSpec spec;
   spec.scene = "office";
   spec.motion = "fixed";
@@ -35,6 +37,8 @@ MapScore run_fixed_office(bool visibility) {
     poses.push_back(gen.pose_at(t));
   auto settings = dlivo::pipeline::default_settings_for(gen.calibration());
   settings.visibility.enabled = visibility;
+  settings.visibility.near_dynamic_cell = near_dynamic_cell;
+  settings.visibility.near_pending = near_pending;
   dlivo::pipeline::Pipeline<> pipeline(gen.calibration(), settings,
                                        dlivo::pipeline::KnownPoses(poses));
   dlivo::sim::PointUnion truth_static(0.01);
@@ -109,4 +113,20 @@ TEST_CASE("a map point seen through later is relabelled dynamic in its own scan'
   CHECK(with.relabel_errors == 0);
   // They are the movers the detector let through, not structure.
   CHECK(with.relabelled_movers >= 0.9 * static_cast<double>(with.relabelled));
+}
+
+TEST_CASE("the narrower waiting rule tests only points near movers; near_pending widens it") {
+  const MapScore every = run_fixed_office(true);
+  const MapScore near_dynamic = run_fixed_office(true, 1.0);
+  const MapScore near_both = run_fixed_office(true, 1.0, true);
+  MESSAGE("fixed office 4 s, points seen through: "
+          << every.seen_through << " (every point waits), " << near_dynamic.seen_through
+          << " (near dynamic points), " << near_both.seen_through
+          << " (near dynamic or pending points)");
+  // Points far from this frame's movers no longer wait, so fewer are caught; waiting near
+  // undecided points too catches some of those back.
+  CHECK(near_dynamic.seen_through > 0);
+  CHECK(near_dynamic.seen_through < every.seen_through);
+  CHECK(near_both.seen_through > near_dynamic.seen_through);
+  CHECK(near_both.seen_through <= every.seen_through);
 }

@@ -154,8 +154,12 @@ class DynamicMask {
   /// One more cover of the pixels [x0, x1] x [y0, y1], as corner marks (see finish()).
   void cover(int x0, int y0, int x1, int y1) {
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
-    covers_.resize(stride * static_cast<std::size_t>(height_ + 1), 0);
-    any_cover_ = true;
+    if (!any_cover_) {
+      // The frame's first cover sizes the marks (begin() left them zero): frames without
+      // margins never touch them.
+      covers_.resize(stride * static_cast<std::size_t>(height_ + 1), 0);
+      any_cover_ = true;
+    }
     covers_[static_cast<std::size_t>(y0) * stride + x0] += 1;
     covers_[static_cast<std::size_t>(y0) * stride + x1 + 1] -= 1;
     covers_[static_cast<std::size_t>(y1 + 1) * stride + x0] -= 1;
