@@ -4,46 +4,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-#include <array>
-#include <cstdio>
-
 #include <dlivo/io.hpp>
 
 #include "io/io_test_util.hpp"
+#include "tool_run.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-  int status = -1;
-  std::string out;
-};
-
-/// Runs dlivo_eval with `args` (stderr folded into the output); empty path if not built.
-fs::path tool() {
-  const fs::path p = fs::path(DLIVO_BIN_DIR) / "dlivo_eval";
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) {
-    MESSAGE("dlivo_eval not built: skipping the tool checks");
-    return {};
-  }
-  return p;
-}
-
-Run run(const fs::path& exe, const std::string& args) {
-  Run r;
-  const std::string cmd = "'" + exe.string() + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
 std::string q(const fs::path& p) {
   return "'" + p.string() + "'";
 }
@@ -89,16 +57,17 @@ void make_folders(const fs::path& seq, const fs::path& run_dir, const Eigen::Iso
 }  // namespace
 
 TEST_CASE("dlivo_eval scores a run folder with known answers") {
-  const fs::path exe = tool();
+  const fs::path exe = dlivo_test::built_tool("dlivo_eval");
   if (exe.empty()) return;
   dlivo_test::TempDir dir("tool");
   // The alignment error from the drifted end pose stays far below the 0.05 m to the faces.
   const Eigen::Isometry3d T =
       Eigen::Translation3d(1, 2, 0.5) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
   make_folders(dir / "seq", dir / "run", T);
-  const Run r = run(exe, q(dir / "run") + " " + q(dir / "seq") + " --json");
-  REQUIRE_MESSAGE(r.status == 0, r.out);
-  const auto j = nlohmann::json::parse(r.out);
+  const dlivo_test::ToolRun r =
+      dlivo_test::run_tool(exe, q(dir / "run") + " " + q(dir / "seq") + " --json");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const auto j = nlohmann::json::parse(r.output);
   // One displaced end pose out of 41: the alignment spreads it; the RMSE stays below
   // 0.5 / sqrt(41) = 0.078 m and far above zero.
   CHECK(j["ate"]["pairs"] == 41);
@@ -119,68 +88,70 @@ TEST_CASE("dlivo_eval scores a run folder with known answers") {
   CHECK(j["map"]["srr"].get<double>() == doctest::Approx(0.2));
   CHECK(j["map"]["rnr"].get<double>() == doctest::Approx(0.2));
 
-  const Run text = run(exe, q(dir / "run") + " " + q(dir / "seq"));
+  const dlivo_test::ToolRun text = dlivo_test::run_tool(exe, q(dir / "run") + " " + q(dir / "seq"));
   CHECK(text.status == 0);
-  CHECK(text.out.find("ATE RMSE [m]") != std::string::npos);
-  CHECK(text.out.find("SRR") != std::string::npos);
+  CHECK(text.output.find("ATE RMSE [m]") != std::string::npos);
+  CHECK(text.output.find("SRR") != std::string::npos);
 }
 
 TEST_CASE("dlivo_eval reports missing parts as n/a") {
-  const fs::path exe = tool();
+  const fs::path exe = dlivo_test::built_tool("dlivo_eval");
   if (exe.empty()) return;
   dlivo_test::TempDir dir("tool_na");
   make_folders(dir / "seq", dir / "run", Eigen::Isometry3d::Identity());
   fs::remove(dir / "run/static_map.ply");
   fs::remove_all(dir / "seq/gt/labels");
-  const Run r = run(exe, q(dir / "run") + " " + q(dir / "seq") + " --json");
-  REQUIRE_MESSAGE(r.status == 0, r.out);
-  const auto j = nlohmann::json::parse(r.out);
+  const dlivo_test::ToolRun r =
+      dlivo_test::run_tool(exe, q(dir / "run") + " " + q(dir / "seq") + " --json");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const auto j = nlohmann::json::parse(r.output);
   CHECK(j["map"].is_null());
   CHECK(j["labels"].is_null());
   CHECK(j["ate"]["pairs"] == 41);
   CHECK(j["notes"].size() == 2);
   fs::remove(dir / "seq/gt/trajectory.tum");
-  const Run t = run(exe, q(dir / "run") + " " + q(dir / "seq"));
+  const dlivo_test::ToolRun t = dlivo_test::run_tool(exe, q(dir / "run") + " " + q(dir / "seq"));
   CHECK(t.status == 0);
-  CHECK(t.out.find("ATE RMSE [m]            n/a") != std::string::npos);
-  CHECK(t.out.find("end-to-start [m]        0.5") != std::string::npos);
+  CHECK(t.output.find("ATE RMSE [m]            n/a") != std::string::npos);
+  CHECK(t.output.find("end-to-start [m]        0.5") != std::string::npos);
 }
 
 TEST_CASE("dlivo_eval ate scores a real pair like evo_ape -a") {
-  const fs::path exe = tool();
+  const fs::path exe = dlivo_test::built_tool("dlivo_eval");
   if (exe.empty()) return;
   const auto root = dlivo_test::shared_data();
   if (root.empty()) return;
   const fs::path d = root / "trajectories";
-  const Run r = run(exe, "ate " + q(d / "V102_groundtruth.csv") + " " + q(d / "V102.txt") +
-                             " --format euroc --json");
-  REQUIRE_MESSAGE(r.status == 0, r.out);
-  const auto j = nlohmann::json::parse(r.out);
+  const dlivo_test::ToolRun r =
+      dlivo_test::run_tool(exe, "ate " + q(d / "V102_groundtruth.csv") + " " + q(d / "V102.txt") +
+                                    " --format euroc --json");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const auto j = nlohmann::json::parse(r.output);
   CHECK(j["pairs"] == 798);
   CHECK(std::abs(j["rmse"].get<double>() - 0.091727115) < 1e-5);  // evo_reference.py
-  const Run k = run(
+  const dlivo_test::ToolRun k = dlivo_test::run_tool(
       exe, "ate " + q(d / "KITTI_00_gt.txt") + " " + q(d / "KITTI_00_ORB.txt") + " --format kitti");
   CHECK(k.status == 0);
-  CHECK(k.out.find("rmse  1.30345") != std::string::npos);
+  CHECK(k.output.find("rmse  1.30345") != std::string::npos);
 }
 
 TEST_CASE("dlivo_eval fails clearly on bad input") {
-  const fs::path exe = tool();
+  const fs::path exe = dlivo_test::built_tool("dlivo_eval");
   if (exe.empty()) return;
   dlivo_test::TempDir dir("tool_bad");
   make_folders(dir / "seq", dir / "run", Eigen::Isometry3d::Identity());
-  Run r = run(exe, q(dir / "nothing") + " " + q(dir / "seq"));
+  dlivo_test::ToolRun r = dlivo_test::run_tool(exe, q(dir / "nothing") + " " + q(dir / "seq"));
   CHECK(r.status != 0);
-  CHECK(r.out.find("run folder not found") != std::string::npos);
+  CHECK(r.output.find("run folder not found") != std::string::npos);
   dlivo_test::write_text(dir / "run/trajectory.tum", "1 2 3\n");
-  r = run(exe, q(dir / "run") + " " + q(dir / "seq"));
+  r = dlivo_test::run_tool(exe, q(dir / "run") + " " + q(dir / "seq"));
   CHECK(r.status != 0);
-  CHECK(r.out.find("trajectory.tum: line 1") != std::string::npos);
-  r = run(exe, "ate " + q(dir / "seq/gt/trajectory.tum"));
+  CHECK(r.output.find("trajectory.tum: line 1") != std::string::npos);
+  r = dlivo_test::run_tool(exe, "ate " + q(dir / "seq/gt/trajectory.tum"));
   CHECK(r.status != 0);
-  r = run(exe, "ate " + q(dir / "seq/gt/trajectory.tum") + " " + q(dir / "seq/gt/trajectory.tum") +
-                   " --format bogus");
+  r = dlivo_test::run_tool(exe, "ate " + q(dir / "seq/gt/trajectory.tum") + " " +
+                                    q(dir / "seq/gt/trajectory.tum") + " --format bogus");
   CHECK(r.status != 0);
-  r = run(exe, q(dir / "run") + " " + q(dir / "seq") + " --voxel -1");
+  r = dlivo_test::run_tool(exe, q(dir / "run") + " " + q(dir / "seq") + " --voxel -1");
   CHECK(r.status != 0);
 }

@@ -4,38 +4,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include <dlivo/io/csv.hpp>
 
+#include "tool_run.hpp"
+
 namespace fs = std::filesystem;
-
-namespace {
-struct ToolRun {
-  int status = -1;
-  std::string output;  ///< stdout and stderr together
-};
-
-ToolRun run_tool(const fs::path& exe, const std::string& args) {
-  ToolRun r;
-  const std::string cmd = "'" + exe.string() + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-}  // namespace
 
 TEST_CASE("faults: dlivo_sim --fault writes the faults and dlivo_run names them") {
   const fs::path bin(DLIVO_BIN_DIR);
@@ -48,17 +27,18 @@ TEST_CASE("faults: dlivo_sim --fault writes the faults and dlivo_run names them"
       fs::temp_directory_path() / ("dlivo_faults_tools_" + std::to_string(getpid()));
   fs::remove_all(dir);
   const fs::path seq = dir / "seq", out = dir / "out";
-  const ToolRun sim = run_tool(bin / "dlivo_sim",
-                               "--seconds 5 --no-camera --seed 4 --fault lidar-dropout:1.95:2.95 "
-                               "--fault nan-points:3.5:4 --fault imu-gap:4.2:4.5 --fault "
-                               "empty-scans:1.45:1.65 --out '" +
-                                   seq.string() + "'");
+  const dlivo_test::ToolRun sim =
+      dlivo_test::run_tool(bin / "dlivo_sim",
+                           "--seconds 5 --no-camera --seed 4 --fault lidar-dropout:1.95:2.95 "
+                           "--fault nan-points:3.5:4 --fault imu-gap:4.2:4.5 --fault "
+                           "empty-scans:1.45:1.65 --out '" +
+                               seq.string() + "'");
   REQUIRE_MESSAGE(sim.status == 0, sim.output);
   // 50 scans of 0.1 s, the 10 starting at 2.0 ... 2.9 s dropped.
   CHECK(dlivo::io::read_file_index(seq / "lidar0" / "data.csv").size() == 40);
 
-  const ToolRun run =
-      run_tool(bin / "dlivo_run", "'" + seq.string() + "' --out '" + out.string() + "' -q");
+  const dlivo_test::ToolRun run = dlivo_test::run_tool(
+      bin / "dlivo_run", "'" + seq.string() + "' --out '" + out.string() + "' -q");
   CHECK_MESSAGE(run.status == 0, run.output);
   CHECK(run.output.find("warning: 1 LiDAR dropouts (longest 1.0") != std::string::npos);
   CHECK(run.output.find("non-finite points were skipped") != std::string::npos);  // the reader

@@ -26,15 +26,11 @@
 #include <dlivo/io/pcd.hpp>
 #include <dlivo/io/ply.hpp>
 
+#include "tool_run.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path kill_tool(const char* name) {
-  const fs::path p = fs::path(DLIVO_BIN_DIR) / name;
-  std::error_code ec;
-  return fs::is_regular_file(p, ec) ? p : fs::path();
-}
 
 /// A scratch folder of this process, removed at the end of the test.
 struct Scratch {
@@ -165,7 +161,8 @@ bool make_sequence(const fs::path& sim, const fs::path& seq) {
 }  // namespace
 
 TEST_CASE("faults: after SIGKILL the trajectory and labels on disk are whole") {
-  const fs::path sim = kill_tool("dlivo_sim"), run = kill_tool("dlivo_run");
+  const fs::path sim = dlivo_test::built_tool("dlivo_sim"),
+                 run = dlivo_test::built_tool("dlivo_run");
   if (sim.empty() || run.empty()) {
     MESSAGE("dlivo_sim / dlivo_run not built: skipping");
     return;
@@ -197,7 +194,8 @@ TEST_CASE("faults: after SIGKILL the trajectory and labels on disk are whole") {
 }
 
 TEST_CASE("faults: SIGTERM and SIGINT end the run cleanly with valid files") {
-  const fs::path sim = kill_tool("dlivo_sim"), run = kill_tool("dlivo_run");
+  const fs::path sim = dlivo_test::built_tool("dlivo_sim"),
+                 run = dlivo_test::built_tool("dlivo_run");
   if (sim.empty() || run.empty()) {
     MESSAGE("dlivo_sim / dlivo_run not built: skipping");
     return;

@@ -4,36 +4,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "tool_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct LabelToolRun {
-  int status = -1;
-  std::string output;  ///< stdout and stderr together
-};
-
-LabelToolRun run_label_tool(const fs::path& exe, const std::string& args) {
-  LabelToolRun r;
-  const std::string cmd = "'" + exe.string() + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 nlohmann::json read_json_file(const fs::path& path) {
   std::ifstream f(path);
@@ -47,14 +28,11 @@ TEST_CASE("dlivo_run: points seen through later are relabelled dynamic in the la
   const fs::path bin(DLIVO_BIN_DIR);
   std::error_code ec;
   for (const char* tool : {"dlivo_sim", "dlivo_run", "dlivo_eval"})
-    if (!fs::is_regular_file(bin / tool, ec)) {
-      MESSAGE(tool << " not built: skipping");
-      return;
-    }
+    if (dlivo_test::built_tool(tool).empty()) return;
   const fs::path dir = fs::temp_directory_path() / ("dlivo_run_labels_" + std::to_string(getpid()));
   fs::remove_all(dir, ec);
   const fs::path seq = dir / "seq";
-  const LabelToolRun sim = run_label_tool(
+  const dlivo_test::ToolRun sim = dlivo_test::run_tool(
       bin / "dlivo_sim", "--scene office --motion fixed --seconds 4 --seed 2 --no-camera --out '" +
                              seq.string() + "'");
   REQUIRE_MESSAGE(sim.status == 0, sim.output);
@@ -66,13 +44,13 @@ TEST_CASE("dlivo_run: points seen through later are relabelled dynamic in the la
   };
   auto run_and_score = [&](const std::string& name, const std::string& flags) {
     const fs::path out = dir / name;
-    const LabelToolRun run =
-        run_label_tool(bin / "dlivo_run", "'" + seq.string() + "' --poses '" +
-                                              (seq / "gt" / "trajectory_imu.tum").string() +
-                                              "' --out '" + out.string() + "' -q " + flags);
+    const dlivo_test::ToolRun run =
+        dlivo_test::run_tool(bin / "dlivo_run", "'" + seq.string() + "' --poses '" +
+                                                    (seq / "gt" / "trajectory_imu.tum").string() +
+                                                    "' --out '" + out.string() + "' -q " + flags);
     REQUIRE_MESSAGE(run.status == 0, run.output);
-    const LabelToolRun eval =
-        run_label_tool(bin / "dlivo_eval", "'" + out.string() + "' '" + seq.string() + "' --json");
+    const dlivo_test::ToolRun eval = dlivo_test::run_tool(
+        bin / "dlivo_eval", "'" + out.string() + "' '" + seq.string() + "' --json");
     REQUIRE_MESSAGE(eval.status == 0, eval.output);
     return Scored{read_json_file(out / "summary.json"),
                   nlohmann::json::parse(eval.output)["labels"]};

@@ -4,10 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <unordered_set>
@@ -19,37 +16,11 @@
 #include <dlivo/io/tum.hpp>
 #include <dlivo/sim/generator.hpp>
 
+#include "tool_run.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-  int status = -1;
-  std::string out;
-};
-
-fs::path tool() {
-  const fs::path p = fs::path(DLIVO_BIN_DIR) / "dlivo_sim";
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) {
-    MESSAGE("dlivo_sim not built: skipping the tool checks");
-    return {};
-  }
-  return p;
-}
-
-Run run(const fs::path& exe, const std::string& args) {
-  Run r;
-  const std::string cmd = "'" + exe.string() + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
 std::vector<std::uint8_t> raw_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -57,17 +28,18 @@ std::vector<std::uint8_t> raw_bytes(const fs::path& p) {
 }  // namespace
 
 TEST_CASE("dlivo_sim writes a sequence folder that reads back with consistent ground truth") {
-  const fs::path exe = tool();
+  const fs::path exe = dlivo_test::built_tool("dlivo_sim");
   if (exe.empty()) return;
   const fs::path out = fs::temp_directory_path() / "dlivo_test_sim_office";
   fs::remove_all(out);
-  const Run r = run(exe,
-                    "--scene office --lidar avia --motion walk --seconds 1.0 --seed 7 "
-                    "--crowd --out '" +
-                        out.string() + "'");
-  REQUIRE_MESSAGE(r.status == 0, r.out);
-  CHECK(r.out.find("dlivo_sim: office/avia/walk") != std::string::npos);
-  CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);  // one summary line
+  const dlivo_test::ToolRun r =
+      dlivo_test::run_tool(exe,
+                           "--scene office --lidar avia --motion walk --seconds 1.0 --seed 7 "
+                           "--crowd --out '" +
+                               out.string() + "'");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  CHECK(r.output.find("dlivo_sim: office/avia/walk") != std::string::npos);
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);  // one summary line
 
   dlivo::io::SequenceReader seq(out);
   REQUIRE(seq.num_scans() == 10u);
@@ -129,16 +101,16 @@ TEST_CASE("dlivo_sim writes a sequence folder that reads back with consistent gr
 }
 
 TEST_CASE("dlivo_sim rejects bad options with a message and a non-zero exit") {
-  const fs::path exe = tool();
+  const fs::path exe = dlivo_test::built_tool("dlivo_sim");
   if (exe.empty()) return;
   const fs::path out = fs::temp_directory_path() / "dlivo_test_sim_bad";
-  Run r = run(exe, "--scene moon --out '" + out.string() + "'");
+  dlivo_test::ToolRun r = dlivo_test::run_tool(exe, "--scene moon --out '" + out.string() + "'");
   CHECK(r.status != 0);
-  CHECK(r.out.find("moon") != std::string::npos);
-  r = run(exe, "--scene office --motion drive --out '" + out.string() + "'");
+  CHECK(r.output.find("moon") != std::string::npos);
+  r = dlivo_test::run_tool(exe, "--scene office --motion drive --out '" + out.string() + "'");
   CHECK(r.status != 0);
-  CHECK(r.out.find("street") != std::string::npos);
-  r = run(exe, "--seconds 1");
+  CHECK(r.output.find("street") != std::string::npos);
+  r = dlivo_test::run_tool(exe, "--seconds 1");
   CHECK(r.status != 0);  // --out is required
   fs::remove_all(out);
 }
