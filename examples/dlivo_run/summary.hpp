@@ -100,7 +100,7 @@ class Summary {
     os << buf;
     os << "  static map    " << j["map_points"] << " points (" << j["camera_colored_map_points"]
        << " coloured from images; " << j["map_points_seen_through"]
-       << " seen through later, left out) -> static_map.ply, map_preview.png\n";
+       << " seen through later: left out, labelled dynamic) -> static_map.ply, map_preview.png\n";
     if (j["images_used"].get<std::size_t>() > 0)
       os << "  camera        " << j["images_used"] << " images, " << j["vio_updates"]
          << " VIO updates (" << j["vio_rejected_updates"] << " rejected), "
