@@ -719,6 +719,31 @@ struct VoxelKeyHash {
 #include <utility>
 #include <vector>
 
+// ---- begin dlivo/core/prefetch.hpp ----
+// prefetch(): a cache hint that the optimiser cannot drop.
+//
+// Neighbour search and voxel-set lookups are bound by memory latency; fetching the hash slots
+// of a batch of keys before reading them overlaps their cache misses. GCC 12 at -O2 and -O3
+// deletes __builtin_prefetch whose address is computed from a hashed index (the slot of a
+// key), which is exactly the case here, so on x86 with GCC or Clang the instruction is issued
+// through asm volatile, which the compiler must keep. Elsewhere the builtin (or nothing).
+
+namespace dlivo {
+
+/// Hint the cache to fetch the line holding *p for reading. p must point into a live object
+/// (the hint itself never faults, but the asm operand names the byte).
+inline void prefetch(const void* p) {
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(p)));
+#elif defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
+
+}  // namespace dlivo
+// ---- end dlivo/core/prefetch.hpp ----
 
 namespace dlivo::search {
 
@@ -794,15 +819,10 @@ class VoxelHashMap {
     return is_empty(slots_[i]) ? nullptr : &slots_[i].value;
   }
 
-  /// Hint the cache to fetch the slot where a lookup of key starts (no-op without a compiler
-  /// prefetch builtin): issue it for a batch of keys before looking them up, so that their
-  /// cache misses overlap.
+  /// Hint the cache to fetch the slot where a lookup of key starts (core/prefetch.hpp): issue
+  /// it for a batch of keys before looking them up, so that their cache misses overlap.
   void prefetch(const VoxelKey& key) const {
-#if defined(__GNUC__) || defined(__clang__)
-    __builtin_prefetch(&slots_[detail::mix_voxel_key(key) & (slots_.size() - 1)]);
-#else
-    (void)key;
-#endif
+    dlivo::prefetch(&slots_[detail::mix_voxel_key(key) & (slots_.size() - 1)]);
   }
 
   /// Insert (key, value) if key is absent. Returns the stored value and whether it was
@@ -856,9 +876,7 @@ class VoxelHashMap {
     Value value{};
   };
 
-  static bool is_empty(const Slot& s) {
-    return s.key.x == detail::kEmptyVoxelCoordinate;
-  }
+  static bool is_empty(const Slot& s) { return s.key.x == detail::kEmptyVoxelCoordinate; }
 
   /// The slot holding key, or the empty slot where it would go.
   std::size_t locate(const VoxelKey& key) const {
@@ -2714,15 +2732,6 @@ class GreedySelection {
   float full_bound_[kBinSlots];  ///< farthest entry of each full bin, +inf for the others
 };
 
-/// Hint the cache to fetch p (no-op where the compiler offers no prefetch builtin).
-inline void prefetch(const void* p) {
-#if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(p);
-#else
-  (void)p;
-#endif
-}
-
 }  // namespace detail
 
 /// The largest k the searches accept (the selection lives on the stack).
@@ -2847,7 +2856,7 @@ inline int TimedKnnSearch::operator()(const TimedVoxelGrid& grid, const Eigen::V
             [](const detail::ShellVoxel& x, const detail::ShellVoxel& y) { return x.lb2 < y.lb2; });
   for (int i = 0; i < 8; ++i) {
     records[i] = first[i].lb2 < sel.bound2() ? grid.find(first[i].key) : nullptr;
-    if (records[i] != nullptr) detail::prefetch(grid.block(*records[i]) + records[i]->head);
+    if (records[i] != nullptr) dlivo::prefetch(grid.block(*records[i]) + records[i]->head);
   }
   for (int i = 0; i < 8; ++i)
     if (records[i] != nullptr && first[i].lb2 < sel.bound2())
@@ -10637,6 +10646,11 @@ class PackedVoxelSet {
 
   bool contains(const VoxelKey& k) const { return slots_[locate(pack(k))] != kEmpty; }
 
+  /// Start fetching the home slot of k: a table of millions of keys misses the cache on
+  /// nearly every lookup, and fetches issued ahead overlap those misses. Only a hint; any
+  /// later insert or rehash keeps it correct.
+  void prefetch(const VoxelKey& k) const { dlivo::prefetch(slots_.data() + home(pack(k))); }
+
   /// Removes k; backward-shift deletion keeps probe runs unbroken without tombstones.
   bool erase(const VoxelKey& k) {
     std::size_t hole = locate(pack(k));
@@ -10752,6 +10766,9 @@ class ColoredMap {
     if (inserted && ++since_sweep_ >= settings_.sweep_every) due_sweep_ = true;
     return inserted;
   }
+
+  /// Hint that try_insert(p) follows soon (see PackedVoxelSet::prefetch).
+  void prefetch(const Eigen::Vector3f& p) const { occupied_.prefetch(voxel_key(p, inv_voxel_)); }
 
   /// Frees the voxel of `p` again (a point that was taken back, e.g. found to be a mover).
   void forget(const Eigen::Vector3f& p) { occupied_.erase(voxel_key(p, inv_voxel_)); }
@@ -14063,6 +14080,10 @@ class Pipeline {
   const map::ColoredMap& output_map() const { return output_map_; }
 
  private:
+  /// Points between a prefetch of an output-map slot and its lookup: enough to cover a
+  /// memory access with the work of the points in between.
+  static constexpr std::size_t kPrefetchDistance = 16;
+
   /// A point's place in the input: its scan and its index there.
   struct PointOrigin {
     std::uint64_t scan_id = 0;
@@ -14321,6 +14342,10 @@ class Pipeline {
     late_static_.clear();
     if (filters_visibility()) mark_near_dynamic(correction);
     for (std::size_t i = 0; i < labels_.size(); ++i) {
+      // The output map's voxel set outgrows the caches: its slots are fetched well ahead.
+      const std::size_t ahead = i + kPrefetchDistance;
+      if (ahead < labels_.size() && labels_[ahead] == dynamic::Label::kStatic)
+        output_map_.prefetch(correction * world_[ahead]);
       const PointLabel label = dynamic::to_point_label(labels_[i]);
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
       if (label == PointLabel::kDynamic) ++result_.counts.dynamic;

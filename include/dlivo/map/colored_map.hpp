@@ -47,6 +47,9 @@ class ColoredMap {
     return inserted;
   }
 
+  /// Hint that try_insert(p) follows soon (see PackedVoxelSet::prefetch).
+  void prefetch(const Eigen::Vector3f& p) const { occupied_.prefetch(voxel_key(p, inv_voxel_)); }
+
   /// Frees the voxel of `p` again (a point that was taken back, e.g. found to be a mover).
   void forget(const Eigen::Vector3f& p) { occupied_.erase(voxel_key(p, inv_voxel_)); }
 

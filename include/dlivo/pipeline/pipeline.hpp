@@ -172,6 +172,10 @@ class Pipeline {
   const map::ColoredMap& output_map() const { return output_map_; }
 
  private:
+  /// Points between a prefetch of an output-map slot and its lookup: enough to cover a
+  /// memory access with the work of the points in between.
+  static constexpr std::size_t kPrefetchDistance = 16;
+
   /// A point's place in the input: its scan and its index there.
   struct PointOrigin {
     std::uint64_t scan_id = 0;
@@ -430,6 +434,10 @@ class Pipeline {
     late_static_.clear();
     if (filters_visibility()) mark_near_dynamic(correction);
     for (std::size_t i = 0; i < labels_.size(); ++i) {
+      // The output map's voxel set outgrows the caches: its slots are fetched well ahead.
+      const std::size_t ahead = i + kPrefetchDistance;
+      if (ahead < labels_.size() && labels_[ahead] == dynamic::Label::kStatic)
+        output_map_.prefetch(correction * world_[ahead]);
       const PointLabel label = dynamic::to_point_label(labels_[i]);
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
       if (label == PointLabel::kDynamic) ++result_.counts.dynamic;

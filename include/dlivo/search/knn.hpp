@@ -19,6 +19,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/prefetch.hpp>
 #include <dlivo/search/timed_voxel_grid.hpp>
 
 #if defined(__SSE2__)
@@ -150,15 +151,6 @@ class GreedySelection {
   float full_bound_[kBinSlots];  ///< farthest entry of each full bin, +inf for the others
 };
 
-/// Hint the cache to fetch p (no-op where the compiler offers no prefetch builtin).
-inline void prefetch(const void* p) {
-#if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(p);
-#else
-  (void)p;
-#endif
-}
-
 }  // namespace detail
 
 /// The largest k the searches accept (the selection lives on the stack).
@@ -283,7 +275,7 @@ inline int TimedKnnSearch::operator()(const TimedVoxelGrid& grid, const Eigen::V
             [](const detail::ShellVoxel& x, const detail::ShellVoxel& y) { return x.lb2 < y.lb2; });
   for (int i = 0; i < 8; ++i) {
     records[i] = first[i].lb2 < sel.bound2() ? grid.find(first[i].key) : nullptr;
-    if (records[i] != nullptr) detail::prefetch(grid.block(*records[i]) + records[i]->head);
+    if (records[i] != nullptr) dlivo::prefetch(grid.block(*records[i]) + records[i]->head);
   }
   for (int i = 0; i < 8; ++i)
     if (records[i] != nullptr && first[i].lb2 < sel.bound2())

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/prefetch.hpp>
 #include <dlivo/core/voxel_key.hpp>
 
 namespace dlivo::search {
@@ -91,15 +92,10 @@ class VoxelHashMap {
     return is_empty(slots_[i]) ? nullptr : &slots_[i].value;
   }
 
-  /// Hint the cache to fetch the slot where a lookup of key starts (no-op without a compiler
-  /// prefetch builtin): issue it for a batch of keys before looking them up, so that their
-  /// cache misses overlap.
+  /// Hint the cache to fetch the slot where a lookup of key starts (core/prefetch.hpp): issue
+  /// it for a batch of keys before looking them up, so that their cache misses overlap.
   void prefetch(const VoxelKey& key) const {
-#if defined(__GNUC__) || defined(__clang__)
-    __builtin_prefetch(&slots_[detail::mix_voxel_key(key) & (slots_.size() - 1)]);
-#else
-    (void)key;
-#endif
+    dlivo::prefetch(&slots_[detail::mix_voxel_key(key) & (slots_.size() - 1)]);
   }
 
   /// Insert (key, value) if key is absent. Returns the stored value and whether it was
@@ -153,9 +149,7 @@ class VoxelHashMap {
     Value value{};
   };
 
-  static bool is_empty(const Slot& s) {
-    return s.key.x == detail::kEmptyVoxelCoordinate;
-  }
+  static bool is_empty(const Slot& s) { return s.key.x == detail::kEmptyVoxelCoordinate; }
 
   /// The slot holding key, or the empty slot where it would go.
   std::size_t locate(const VoxelKey& key) const {

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <dlivo/core/prefetch.hpp>
 #include <dlivo/core/voxel_key.hpp>
 
 namespace dlivo::map::detail {
@@ -48,6 +49,11 @@ class PackedVoxelSet {
   }
 
   bool contains(const VoxelKey& k) const { return slots_[locate(pack(k))] != kEmpty; }
+
+  /// Start fetching the home slot of k: a table of millions of keys misses the cache on
+  /// nearly every lookup, and fetches issued ahead overlap those misses. Only a hint; any
+  /// later insert or rehash keeps it correct.
+  void prefetch(const VoxelKey& k) const { dlivo::prefetch(slots_.data() + home(pack(k))); }
 
   /// Removes k; backward-shift deletion keeps probe runs unbroken without tombstones.
   bool erase(const VoxelKey& k) {
