@@ -35,6 +35,7 @@ struct Options {
   bool no_dynamic = false;
   bool no_td = false;
   bool no_visibility = false;
+  bool no_seen_again = false;
   bool no_vio = false;
   bool no_dynamic_patch_mask = false;
   double vio_sigma = -1.0;
@@ -143,13 +144,15 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   settings.dynamic = !o.no_dynamic;
   settings.time_delayed = !o.no_td;
   settings.visibility.enabled = !o.no_visibility;
+  settings.seen_again.enabled = !o.no_seen_again;
   settings.vio = !o.no_vio && reader.has_camera();
   settings.dynamic_patch_mask = !o.no_dynamic_patch_mask;
   if (o.vio_sigma > 0) settings.camera.vio.update.intensity_sigma = o.vio_sigma;
   dlivo::pipeline::Pipeline<> pipeline(reader.calibration(), settings, std::move(known));
 
   // A point may wait out its retries in the queue and then the visibility test, which can
-  // relabel it dynamic: its scan's labels stay open until both are over.
+  // relabel it (dynamic when seen through, static when seen again in place, both within the
+  // same wait): its scan's labels stay open until both are over.
   const int visibility_wait = settings.visibility.enabled ? settings.visibility.hold_frames : 0;
   const std::size_t label_window =
       static_cast<std::size_t>(settings.detector.queue.max_retries + visibility_wait) + 3;
@@ -276,7 +279,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-td", o.no_td, "no time-delayed re-evaluation: unknown points decided at once");
   app.add_flag("--no-visibility", o.no_visibility,
                "map points do not wait for later scans to confirm them (none is dropped when "
-               "seen through)");
+               "seen through, and no dynamic point is relabelled static when seen again)");
+  app.add_flag("--no-seen-again", o.no_seen_again,
+               "dynamic points are not relabelled static when later scans see them again in "
+               "place");
   app.add_flag("--no-vio", o.no_vio, "no photometric (camera) update; the map is still coloured");
   app.add_flag("--no-dynamic-patch-mask", o.no_dynamic_patch_mask,
                "ablation: the camera branch treats every LiDAR point as static (movers give "

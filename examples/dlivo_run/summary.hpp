@@ -95,8 +95,9 @@ class Summary {
        << (j["interrupted"].get<bool>() ? "  INTERRUPTED" : "") << "\n";
     char buf[256];
     std::snprintf(buf, sizeof(buf),
-                  "  points        %zu read, %zu valid, %zu dynamic, %zu discarded\n", points_,
-                  valid_, dynamic_, discarded_);
+                  "  points        %zu read, %zu valid, %zu dynamic, %zu discarded (%zu seen again "
+                  "in place later: relabelled static)\n",
+                  points_, valid_, dynamic_, discarded_, seen_again_);
     os << buf;
     os << "  static map    " << j["map_points"] << " points (" << j["camera_colored_map_points"]
        << " coloured from images; " << j["map_points_seen_through"]
@@ -130,6 +131,8 @@ class Summary {
  private:
   void add_counts(const dlivo::pipeline::FrameCounts& c) {
     dynamic_ += c.late_dynamic + c.map_seen_through;  // seen-through points turn dynamic
+    dynamic_ -= std::min(dynamic_, c.seen_again);     // seen-again points turn static
+    seen_again_ += c.seen_again;
     late_static_ += c.late_static;
     discarded_ += c.discarded;
     camera_colored_ += c.camera_colored;
@@ -141,7 +144,7 @@ class Summary {
   bool known_poses_;
   std::size_t frames_ = 0, posed_ = 0, points_ = 0, valid_ = 0, dynamic_ = 0;
   std::size_t late_static_ = 0, discarded_ = 0, pending_now_ = 0, nan_points_ = 0;
-  std::size_t seen_through_ = 0;
+  std::size_t seen_through_ = 0, seen_again_ = 0;
   dlivo::TimeNs first_stamp_ = -1, last_stamp_ = -1;
   std::array<std::vector<double>, dlivo::pipeline::kStageNames.size()> stage_ms_;
   std::vector<double> total_ms_;
@@ -218,6 +221,7 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"map_points", outputs.map_points()},
       {"camera_colored_map_points", camera_colored_},
       {"map_points_seen_through", seen_through_},
+      {"dynamic_points_seen_again", seen_again_},
       {"images_used", images_},
       {"vio_updates", vio_updates_},
       {"vio_rejected_updates", vio_rejected_},

@@ -13027,7 +13027,8 @@ inline double median(std::vector<double> values) {
 namespace dlivo::pipeline {
 
 /// A label of an earlier scan decided during this frame: a point that waited in the delayed
-/// queue, or a static point that later scans saw through (it is relabelled dynamic).
+/// queue, a static point that later scans saw through (it is relabelled dynamic), or a
+/// dynamic point that later scans saw again in place (relabelled static).
 struct LateLabel {
   std::uint64_t scan_id = 0;      ///< the scan's id (its position in the input order)
   std::uint32_t input_index = 0;  ///< the point's index in that scan's input
@@ -13046,6 +13047,9 @@ struct FrameCounts {
   /// Points taken back before they reached the output map: later scans saw through them.
   /// Each is relabelled dynamic in late_labels.
   std::size_t map_seen_through = 0;
+  /// Dynamic points of earlier scans that later scans saw again in place: relabelled static
+  /// in late_labels (PipelineSettings::seen_again).
+  std::size_t seen_again = 0;
   std::size_t camera_colored = 0;  ///< of those, coloured from the camera image
 };
 
@@ -13392,6 +13396,9 @@ struct VisibilityFilterSettings {
   /// A point seen by this many scans and seen through by none is released before its wait
   /// ends (it is structure in view; keeps the wait cheap) [count].
   int early_accept = 5;
+  /// false: only the points released early are kept; every other point goes to `dropped`
+  /// when its wait ends (a filter that must confirm its points, not merely not refute them).
+  bool keep_unseen = true;
   /// Points farther than this from the testing scan's origin are not tested: there a cell
   /// spans more than a mover's size [m].
   double max_range = 30.0;
@@ -13404,7 +13411,7 @@ struct VisibilityFilterSettings {
 struct VisibilityFrameStats {
   std::size_t held = 0;      ///< points waiting after this frame
   std::size_t released = 0;  ///< points whose wait ended this frame and were kept
-  std::size_t dropped = 0;   ///< points whose wait ended this frame, seen through
+  std::size_t dropped = 0;   ///< points whose wait ended this frame, seen through (or unconfirmed)
 };
 
 template <class Item>
@@ -13417,6 +13424,8 @@ class VisibilityFilter {
   void configure(const Settings& s) {
     DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
                  "visibility filter: hold_frames and min_seen_through must be at least 1");
+    DLIVO_ENSURE(s.keep_unseen || s.early_accept >= 1,
+                 "visibility filter: keep_unseen off needs early_accept of at least 1");
     DLIVO_ENSURE(s.margin_absolute >= 0.0 && s.margin_relative >= 0.0 && s.seen_absolute >= 0.0 &&
                      s.seen_relative >= 0.0 && s.max_range > 0.0,
                  "visibility filter: margins must be non-negative, max_range positive");
@@ -13451,12 +13460,14 @@ class VisibilityFilter {
       Entry& e = entries_[i];
       if (e.decided || e.frame == frame_) continue;
       vote(e);
-      if (early > 0 && e.seen >= early && e.through == 0) release(e, kept, dropped, stats);
+      if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
+      // Without keep_unseen a point seen through can never be kept: decided now, not waited on.
+      if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
     }
     ++frame_;
     while (head_ < entries_.size() &&
            frame_ - entries_[head_].frame > static_cast<std::uint32_t>(settings_.hold_frames))
-      release(entries_[head_++], kept, dropped, stats);
+      release(entries_[head_++], false, kept, dropped, stats);
     compact();
     stats.held = held();
     return stats;
@@ -13465,7 +13476,7 @@ class VisibilityFilter {
   /// End of a run: every waiting point is decided on the evidence it has.
   VisibilityFrameStats flush(std::vector<Item>& kept, std::vector<Item>& dropped) {
     VisibilityFrameStats stats;
-    while (head_ < entries_.size()) release(entries_[head_++], kept, dropped, stats);
+    while (head_ < entries_.size()) release(entries_[head_++], false, kept, dropped, stats);
     compact();
     return stats;
   }
@@ -13507,14 +13518,16 @@ class VisibilityFilter {
     }
   }
 
-  void release(Entry& e, std::vector<Item>& kept, std::vector<Item>& dropped,
+  /// `early`: seen early_accept times and never seen through, before the wait ended.
+  void release(Entry& e, bool early, std::vector<Item>& kept, std::vector<Item>& dropped,
                VisibilityFrameStats& stats) {
     if (e.decided) return;
     e.decided = true;
     ++decided_;
     const bool seen_through = e.through >= settings_.min_seen_through && e.through > e.seen;
-    (seen_through ? dropped : kept).push_back(e.item);
-    ++(seen_through ? stats.dropped : stats.released);
+    const bool keep = early || (settings_.keep_unseen && !seen_through);
+    (keep ? kept : dropped).push_back(e.item);
+    ++(keep ? stats.released : stats.dropped);
   }
 
   /// Removes the decided entries once they fill half the buffer, keeping the waiting ones in
@@ -13891,6 +13904,16 @@ struct Os1_32 {
 
 namespace dlivo::pipeline {
 
+/// A point labelled dynamic that later static returns see again in place (a return at its
+/// range, in its direction cell) `min_seen` times, and that none sees through, is structure
+/// the detector mistook, most often a surface a mover had hidden and just uncovered, which
+/// reads as new next to the mover: it is relabelled static. A mover does not stay in place
+/// for its own later returns, and those are labelled dynamic, so they never count.
+struct SeenAgainSettings {
+  bool enabled = true;
+  int min_seen = 3;  ///< later scans that must see the point in place [count]
+};
+
 struct PipelineSettings {
   bool dynamic = true;       ///< false: every valid point is static (the static-world baseline)
   bool time_delayed = true;  ///< false: unknown points are classified at once (paper's w/o TD)
@@ -13924,6 +13947,9 @@ struct PipelineSettings {
   /// With the dynamic detector on, new output-map points wait and are dropped when later
   /// scans see through them (a mover the detector missed); `enabled` false: no wait.
   map::VisibilityFilterSettings visibility;
+  /// With the visibility filter on, this frame's dynamic points wait too, tested by later
+  /// scans' static returns the same way (same cells, margins and wait).
+  SeenAgainSettings seen_again;
 };
 
 /// The defaults, with the overrides a sensor's traits struct states.
@@ -13993,7 +14019,8 @@ class Pipeline {
         known_poses_(std::move(known_poses)),
         detector_(detector_settings(settings)),
         output_map_(settings.output_map),
-        visibility_(settings.visibility) {
+        visibility_(settings.visibility),
+        seen_again_(seen_again_settings(settings)) {
     range_ = lidar::RangeFilterSettings::from(calib.lidar);
     if (!known_poses_) estimator_ = std::make_unique<Estimator>(calib, settings.lio);
     if constexpr (CameraTraits::kHasCamera) {
@@ -14065,6 +14092,10 @@ class Pipeline {
       dropped_.clear();
       visibility_.flush(kept_, dropped_);
       publish(kept_, dropped_);
+      // Dynamic points still waiting lack the confirmation; they stay dynamic.
+      confirmed_.clear();
+      unconfirmed_.clear();
+      seen_again_.flush(confirmed_, unconfirmed_);
     }
     return result_;
   }
@@ -14101,6 +14132,15 @@ class Pipeline {
     std::uint64_t scan_id = 0;
     std::vector<std::uint32_t> input_index;
   };
+
+  /// The visibility filter's cells, margins and wait; only points seen again in place
+  /// min_seen times (and never seen through) are confirmed.
+  static map::VisibilityFilterSettings seen_again_settings(const Settings& s) {
+    map::VisibilityFilterSettings v = s.visibility;
+    v.early_accept = std::max(1, s.seen_again.min_seen);
+    v.keep_unseen = false;
+    return v;
+  }
 
   static dynamic::DetectorSettings detector_settings(const Settings& s) {
     dynamic::DetectorSettings d = s.detector;
@@ -14350,6 +14390,8 @@ class Pipeline {
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
       if (label == PointLabel::kDynamic) ++result_.counts.dynamic;
       if (labels_[i] == dynamic::Label::kPending) ++result_.counts.pending;
+      if (label == PointLabel::kDynamic && tests_seen_again())
+        seen_again_.hold({next_scan_id_, input_index_[i]}, correction * world_[i]);
       if (label != PointLabel::kStatic) continue;
       add_to_output_map(correction * world_[i], intensity_[i], {next_scan_id_, input_index_[i]});
     }
@@ -14365,6 +14407,7 @@ class Pipeline {
   }
 
   bool filters_visibility() const { return settings_.dynamic && settings_.visibility.enabled; }
+  bool tests_seen_again() const { return filters_visibility() && settings_.seen_again.enabled; }
 
   /// The cells next to this frame's dynamic points: new map points there wait for the
   /// visibility test, the others enter the output map at once.
@@ -14406,6 +14449,22 @@ class Pipeline {
     dropped_.clear();
     visibility_.end_frame(origin, returns_W_.data(), returns_W_.size(), kept_, dropped_);
     publish(kept_, dropped_);
+    if (tests_seen_again()) test_seen_again(origin);
+  }
+
+  /// This scan's static returns test the dynamic points that wait: only a static return can
+  /// see a point again (a mover's own later returns are labelled dynamic).
+  void test_seen_again(const Eigen::Vector3f& origin) {
+    static_returns_W_.clear();
+    for (std::size_t i = 0; i < labels_.size(); ++i)
+      if (labels_[i] == dynamic::Label::kStatic) static_returns_W_.push_back(returns_W_[i]);
+    confirmed_.clear();
+    unconfirmed_.clear();
+    seen_again_.end_frame(origin, static_returns_W_.data(), static_returns_W_.size(), confirmed_,
+                          unconfirmed_);
+    for (const PointOrigin& o : confirmed_)
+      result_.late_labels.push_back({o.scan_id, o.input_index, PointLabel::kStatic});
+    result_.counts.seen_again += confirmed_.size();
   }
 
   /// A seen-through point was a mover the detector missed: its voxel is freed and its label
@@ -14503,6 +14562,9 @@ class Pipeline {
   dynamic::DynamicDetector<> detector_;
   map::ColoredMap output_map_;
   map::VisibilityFilter<HeldPoint> visibility_;
+  map::VisibilityFilter<PointOrigin> seen_again_;  ///< dynamic points waiting to be seen again
+  std::vector<Eigen::Vector3f> static_returns_W_;
+  std::vector<PointOrigin> confirmed_, unconfirmed_;
   lidar::RangeFilterSettings range_;
 
   std::optional<TimeNs> clock_origin_;

@@ -163,3 +163,25 @@ TEST_CASE("visibility filter settings are checked") {
   s.margin_absolute = -1.0;
   CHECK_THROWS(Filter{s});
 }
+
+TEST_CASE("with keep_unseen off only confirmed points are kept; seen through ends the wait") {
+  dlivo::map::VisibilityFilterSettings s;
+  s.keep_unseen = false;
+  s.early_accept = 3;
+  Filter f(s);
+  // Item 0: a wall point (seen by every scan), item 1: a point 2 m in front of the wall (seen
+  // through by every scan), item 2: behind the sensor (no evidence at all).
+  const Run r = run(f, {{5.0f, -0.2f, 0.1f}, {3.0f, 0.1f, 0.0f}, {-3.0f, 0.0f, 0.0f}}, wall(5.0f),
+                    s.hold_frames + 1);
+  REQUIRE(r.kept.size() == 1);
+  CHECK(r.kept[0] == 0);
+  REQUIRE(r.dropped.size() == 2);
+  // Seen through by the first scan after its own: decided then, not after the wait.
+  CHECK(r.dropped[0] == 1);
+  CHECK(r.frames[1].dropped == 1);
+  CHECK(r.frames[3].released == 1);  // the wall point: its third sighting
+  // The point without evidence is not kept when its wait ends.
+  CHECK(r.dropped[1] == 2);
+  CHECK(r.frames.back().dropped == 1);
+  CHECK(f.held() == 0);
+}

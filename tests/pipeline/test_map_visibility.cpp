@@ -1,6 +1,7 @@
 // The output map's visibility filter in the composed pipeline: on a fixed sensor's office
 // sequence with pedestrians, waiting for later scans removes most of the mover points the
-// detector let into the map, takes no static structure with them, and relabels them dynamic.
+// detector let into the map, takes no static structure with them, and relabels them dynamic;
+// dynamic points that later scans see again in place are relabelled static.
 #include <doctest/doctest.h>
 #include <dlivo/eval/voxel_metrics.hpp>
 #include <dlivo/pipeline.hpp>
@@ -16,14 +17,32 @@ struct MapScore {
   dlivo::eval::VoxelMetrics voxels;
   std::size_t seen_through = 0;  ///< points the filter took back
   std::size_t map_points = 0;
-  std::size_t relabelled = 0;         ///< late labels turning a static point dynamic
-  std::size_t relabelled_movers = 0;  ///< of those, points of a mover in the ground truth
-  std::size_t relabel_errors = 0;     ///< late dynamic labels of points not labelled static
+  std::size_t relabelled = 0;            ///< late labels turning a static point dynamic
+  std::size_t relabelled_movers = 0;     ///< of those, points of a mover in the ground truth
+  std::size_t relabel_errors = 0;        ///< late dynamic labels of points not labelled static
+  std::size_t seen_again = 0;            ///< FrameCounts::seen_again, summed
+  std::size_t relabelled_static = 0;     ///< late labels turning a dynamic point static
+  std::size_t relabelled_structure = 0;  ///< of those, static points in the ground truth
+  double f1 = 0.0;                       ///< of the final dynamic labels against the truth
 };
+
+/// F1 of the dynamic label (1) against the truth (non-zero: a mover's point).
+double dynamic_f1(const std::vector<std::vector<std::uint8_t>>& labels,
+                  const std::vector<std::vector<std::uint8_t>>& truth) {
+  double tp = 0, fp = 0, fn = 0;
+  for (std::size_t k = 0; k < labels.size(); ++k)
+    for (std::size_t i = 0; i < labels[k].size(); ++i) {
+      const bool dynamic = labels[k][i] == 1, mover = truth[k][i] != 0;
+      tp += dynamic && mover;
+      fp += dynamic && !mover;
+      fn += !dynamic && mover;
+    }
+  return 2 * tp / (2 * tp + fp + fn);
+}
 
 /// `near_dynamic_cell` / `near_pending`: the narrower waiting rule (0: every new point waits).
 MapScore run_fixed_office(bool visibility, double near_dynamic_cell = 0.0,
-                          bool near_pending = false) {
+                          bool near_pending = false, bool seen_again = true) {
   dlivo::sim::SequenceSpec spec;
   spec.scene = "office";
   spec.motion = "fixed";
@@ -39,6 +58,7 @@ MapScore run_fixed_office(bool visibility, double near_dynamic_cell = 0.0,
   settings.visibility.enabled = visibility;
   settings.visibility.near_dynamic_cell = near_dynamic_cell;
   settings.visibility.near_pending = near_pending;
+  settings.seen_again.enabled = seen_again;
   dlivo::pipeline::Pipeline<> pipeline(gen.calibration(), settings,
                                        dlivo::pipeline::KnownPoses(poses));
   dlivo::sim::PointUnion truth_static(0.01);
@@ -48,6 +68,7 @@ MapScore run_fixed_office(bool visibility, double near_dynamic_cell = 0.0,
   auto collect = [&](const dlivo::pipeline::FrameResult& f) {
     for (const auto& p : f.new_map_points) map.push_back(p.p);
     out.seen_through += f.counts.map_seen_through;
+    out.seen_again += f.counts.seen_again;
     // The queue's late fates come first; a seen-through point is one labelled static.
     for (const auto& late : f.late_labels) {
       std::uint8_t& label = labels.at(late.scan_id).at(late.input_index);
@@ -56,6 +77,9 @@ MapScore run_fixed_office(bool visibility, double near_dynamic_cell = 0.0,
         out.relabelled_movers += truth[late.scan_id][late.input_index] != 0;
       } else if (late.label == dlivo::PointLabel::kDynamic && label != 2) {
         ++out.relabel_errors;
+      } else if (late.label == dlivo::PointLabel::kStatic && label == 1) {
+        ++out.relabelled_static;
+        out.relabelled_structure += truth[late.scan_id][late.input_index] == 0;
       }
       label = static_cast<std::uint8_t>(late.label);
     }
@@ -83,13 +107,20 @@ MapScore run_fixed_office(bool visibility, double near_dynamic_cell = 0.0,
   vs.grid_offset = 0.25;  // the reference's planes sit on round coordinates
   out.voxels = dlivo::eval::voxel_metrics(truth_static.points(), map, vs);
   out.map_points = map.size();
+  out.f1 = dynamic_f1(labels, truth);
   return out;
+}
+
+/// The default run (every filter on), shared by the tests below.
+const MapScore& default_run() {
+  static const MapScore score = run_fixed_office(true);
+  return score;
 }
 
 }  // namespace
 
 TEST_CASE("map points that later scans see through are left out: movers go, structure stays") {
-  const MapScore with = run_fixed_office(true);
+  const MapScore& with = default_run();
   const MapScore without = run_fixed_office(false);
   MESSAGE("fixed office 4 s: RNR "
           << 100 * with.voxels.rnr << " % with the filter (" << with.seen_through
@@ -104,7 +135,7 @@ TEST_CASE("map points that later scans see through are left out: movers go, stru
 }
 
 TEST_CASE("a map point seen through later is relabelled dynamic in its own scan's labels") {
-  const MapScore with = run_fixed_office(true);
+  const MapScore& with = default_run();
   MESSAGE("fixed office 4 s: " << with.relabelled << " static points relabelled dynamic, "
                                << with.relabelled_movers << " of them on a mover");
   REQUIRE(with.seen_through > 100);
@@ -116,7 +147,7 @@ TEST_CASE("a map point seen through later is relabelled dynamic in its own scan'
 }
 
 TEST_CASE("the narrower waiting rule tests only points near movers; near_pending widens it") {
-  const MapScore every = run_fixed_office(true);
+  const MapScore& every = default_run();
   const MapScore near_dynamic = run_fixed_office(true, 1.0);
   const MapScore near_both = run_fixed_office(true, 1.0, true);
   MESSAGE("fixed office 4 s, points seen through: "
@@ -129,4 +160,24 @@ TEST_CASE("the narrower waiting rule tests only points near movers; near_pending
   CHECK(near_dynamic.seen_through < every.seen_through);
   CHECK(near_both.seen_through > near_dynamic.seen_through);
   CHECK(near_both.seen_through <= every.seen_through);
+}
+
+TEST_CASE("a dynamic point that later scans see again in place is relabelled static") {
+  const MapScore& with = default_run();
+  const MapScore without = run_fixed_office(true, 0.0, false, false);
+  MESSAGE("fixed office 4 s: " << with.relabelled_static << " dynamic points relabelled static, "
+                               << with.relabelled_structure << " of them structure; dynamic F1 "
+                               << with.f1 << " (" << without.f1 << " without)");
+  CHECK(without.seen_again == 0);
+  CHECK(without.relabelled_static == 0);
+  REQUIRE(with.seen_again > 100);
+  // The late labels are exactly the counted ones, and most are structure (80 % here; the
+  // others are mover points on the surface a later static return finds in their place, such
+  // as a foot on the floor, or that the detector labels static in the next scans too).
+  CHECK(with.relabelled_static == with.seen_again);
+  CHECK(with.relabelled_structure >= 0.75 * static_cast<double>(with.relabelled_static));
+  CHECK(with.f1 > without.f1);
+  // Labels only: the maps are the same.
+  CHECK(with.map_points == without.map_points);
+  CHECK(with.seen_through == without.seen_through);
 }

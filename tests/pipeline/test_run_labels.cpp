@@ -1,5 +1,6 @@
 // dlivo_run's label files take the late labels: a map point that later scans see through turns
-// dynamic in its own scan's file, written up to two seconds after that scan.
+// dynamic in its own scan's file, and a dynamic point that later scans see again in place
+// turns static, both written up to two seconds after that scan.
 #include <doctest/doctest.h>
 
 #include <nlohmann/json.hpp>
@@ -37,8 +38,9 @@ TEST_CASE("dlivo_run: points seen through later are relabelled dynamic in the la
                              seq.string() + "'");
   REQUIRE_MESSAGE(sim.status == 0, sim.output);
 
-  // The same run with and without the visibility filter: the detector's labels are the same,
-  // so the filter's relabelling is the whole difference between the two label folders.
+  // The same run with and without the visibility filter (both without the seen-again test):
+  // the detector's labels are the same, so the filter's relabelling is the whole difference
+  // between the two label folders. Then the default run adds the seen-again relabelling.
   struct Scored {
     nlohmann::json summary, labels;
   };
@@ -55,8 +57,9 @@ TEST_CASE("dlivo_run: points seen through later are relabelled dynamic in the la
     return Scored{read_json_file(out / "summary.json"),
                   nlohmann::json::parse(eval.output)["labels"]};
   };
-  const Scored with = run_and_score("with", "");
+  const Scored with = run_and_score("with", "--no-seen-again");
   const Scored without = run_and_score("without", "--no-visibility");
+  const Scored both = run_and_score("both", "");
 
   const auto seen_through = with.summary["map_points_seen_through"].get<long>();
   MESSAGE("fixed office 4 s: " << seen_through << " map points seen through; true positives "
@@ -73,5 +76,22 @@ TEST_CASE("dlivo_run: points seen through later are relabelled dynamic in the la
   CHECK(tp_gain + fp_gain == seen_through);
   CHECK(tp_gain >= 0.9 * static_cast<double>(seen_through));
   CHECK(with.labels["recall"].get<double>() > without.labels["recall"].get<double>());
+
+  // Seen again in place: dynamic points turn static, mostly structure the detector mistook.
+  const auto seen_again = both.summary["dynamic_points_seen_again"].get<long>();
+  const long tp_loss = with.labels["tp"].get<long>() - both.labels["tp"].get<long>();
+  const long fp_loss = with.labels["fp"].get<long>() - both.labels["fp"].get<long>();
+  MESSAGE("fixed office 4 s: " << seen_again << " dynamic points seen again; false positives "
+                               << with.labels["fp"] << " -> " << both.labels["fp"] << ", F1 "
+                               << with.labels["f1"] << " -> " << both.labels["f1"]);
+  REQUIRE(seen_again > 100);
+  CHECK(with.summary["dynamic_points_seen_again"].get<long>() == 0);
+  CHECK(without.summary["dynamic_points_seen_again"].get<long>() == 0);
+  CHECK(both.summary["dynamic_points"].get<long>() ==
+        with.summary["dynamic_points"].get<long>() - seen_again);
+  CHECK(both.summary["map_points_seen_through"].get<long>() == seen_through);
+  CHECK(tp_loss + fp_loss == seen_again);
+  CHECK(fp_loss >= 0.75 * static_cast<double>(seen_again));
+  CHECK(both.labels["f1"].get<double>() > with.labels["f1"].get<double>());
   fs::remove_all(dir, ec);
 }

@@ -46,6 +46,9 @@ struct VisibilityFilterSettings {
   /// A point seen by this many scans and seen through by none is released before its wait
   /// ends (it is structure in view; keeps the wait cheap) [count].
   int early_accept = 5;
+  /// false: only the points released early are kept; every other point goes to `dropped`
+  /// when its wait ends (a filter that must confirm its points, not merely not refute them).
+  bool keep_unseen = true;
   /// Points farther than this from the testing scan's origin are not tested: there a cell
   /// spans more than a mover's size [m].
   double max_range = 30.0;
@@ -58,7 +61,7 @@ struct VisibilityFilterSettings {
 struct VisibilityFrameStats {
   std::size_t held = 0;      ///< points waiting after this frame
   std::size_t released = 0;  ///< points whose wait ended this frame and were kept
-  std::size_t dropped = 0;   ///< points whose wait ended this frame, seen through
+  std::size_t dropped = 0;   ///< points whose wait ended this frame, seen through (or unconfirmed)
 };
 
 template <class Item>
@@ -71,6 +74,8 @@ class VisibilityFilter {
   void configure(const Settings& s) {
     DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
                  "visibility filter: hold_frames and min_seen_through must be at least 1");
+    DLIVO_ENSURE(s.keep_unseen || s.early_accept >= 1,
+                 "visibility filter: keep_unseen off needs early_accept of at least 1");
     DLIVO_ENSURE(s.margin_absolute >= 0.0 && s.margin_relative >= 0.0 && s.seen_absolute >= 0.0 &&
                      s.seen_relative >= 0.0 && s.max_range > 0.0,
                  "visibility filter: margins must be non-negative, max_range positive");
@@ -105,12 +110,14 @@ class VisibilityFilter {
       Entry& e = entries_[i];
       if (e.decided || e.frame == frame_) continue;
       vote(e);
-      if (early > 0 && e.seen >= early && e.through == 0) release(e, kept, dropped, stats);
+      if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
+      // Without keep_unseen a point seen through can never be kept: decided now, not waited on.
+      if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
     }
     ++frame_;
     while (head_ < entries_.size() &&
            frame_ - entries_[head_].frame > static_cast<std::uint32_t>(settings_.hold_frames))
-      release(entries_[head_++], kept, dropped, stats);
+      release(entries_[head_++], false, kept, dropped, stats);
     compact();
     stats.held = held();
     return stats;
@@ -119,7 +126,7 @@ class VisibilityFilter {
   /// End of a run: every waiting point is decided on the evidence it has.
   VisibilityFrameStats flush(std::vector<Item>& kept, std::vector<Item>& dropped) {
     VisibilityFrameStats stats;
-    while (head_ < entries_.size()) release(entries_[head_++], kept, dropped, stats);
+    while (head_ < entries_.size()) release(entries_[head_++], false, kept, dropped, stats);
     compact();
     return stats;
   }
@@ -161,14 +168,16 @@ class VisibilityFilter {
     }
   }
 
-  void release(Entry& e, std::vector<Item>& kept, std::vector<Item>& dropped,
+  /// `early`: seen early_accept times and never seen through, before the wait ended.
+  void release(Entry& e, bool early, std::vector<Item>& kept, std::vector<Item>& dropped,
                VisibilityFrameStats& stats) {
     if (e.decided) return;
     e.decided = true;
     ++decided_;
     const bool seen_through = e.through >= settings_.min_seen_through && e.through > e.seen;
-    (seen_through ? dropped : kept).push_back(e.item);
-    ++(seen_through ? stats.dropped : stats.released);
+    const bool keep = early || (settings_.keep_unseen && !seen_through);
+    (keep ? kept : dropped).push_back(e.item);
+    ++(keep ? stats.released : stats.dropped);
   }
 
   /// Removes the decided entries once they fill half the buffer, keeping the waiting ones in

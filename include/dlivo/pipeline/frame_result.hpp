@@ -17,7 +17,8 @@
 namespace dlivo::pipeline {
 
 /// A label of an earlier scan decided during this frame: a point that waited in the delayed
-/// queue, or a static point that later scans saw through (it is relabelled dynamic).
+/// queue, a static point that later scans saw through (it is relabelled dynamic), or a
+/// dynamic point that later scans saw again in place (relabelled static).
 struct LateLabel {
   std::uint64_t scan_id = 0;      ///< the scan's id (its position in the input order)
   std::uint32_t input_index = 0;  ///< the point's index in that scan's input
@@ -36,6 +37,9 @@ struct FrameCounts {
   /// Points taken back before they reached the output map: later scans saw through them.
   /// Each is relabelled dynamic in late_labels.
   std::size_t map_seen_through = 0;
+  /// Dynamic points of earlier scans that later scans saw again in place: relabelled static
+  /// in late_labels (PipelineSettings::seen_again).
+  std::size_t seen_again = 0;
   std::size_t camera_colored = 0;  ///< of those, coloured from the camera image
 };
 

@@ -85,7 +85,8 @@ class Pipeline {
         known_poses_(std::move(known_poses)),
         detector_(detector_settings(settings)),
         output_map_(settings.output_map),
-        visibility_(settings.visibility) {
+        visibility_(settings.visibility),
+        seen_again_(seen_again_settings(settings)) {
     range_ = lidar::RangeFilterSettings::from(calib.lidar);
     if (!known_poses_) estimator_ = std::make_unique<Estimator>(calib, settings.lio);
     if constexpr (CameraTraits::kHasCamera) {
@@ -157,6 +158,10 @@ class Pipeline {
       dropped_.clear();
       visibility_.flush(kept_, dropped_);
       publish(kept_, dropped_);
+      // Dynamic points still waiting lack the confirmation; they stay dynamic.
+      confirmed_.clear();
+      unconfirmed_.clear();
+      seen_again_.flush(confirmed_, unconfirmed_);
     }
     return result_;
   }
@@ -193,6 +198,15 @@ class Pipeline {
     std::uint64_t scan_id = 0;
     std::vector<std::uint32_t> input_index;
   };
+
+  /// The visibility filter's cells, margins and wait; only points seen again in place
+  /// min_seen times (and never seen through) are confirmed.
+  static map::VisibilityFilterSettings seen_again_settings(const Settings& s) {
+    map::VisibilityFilterSettings v = s.visibility;
+    v.early_accept = std::max(1, s.seen_again.min_seen);
+    v.keep_unseen = false;
+    return v;
+  }
 
   static dynamic::DetectorSettings detector_settings(const Settings& s) {
     dynamic::DetectorSettings d = s.detector;
@@ -442,6 +456,8 @@ class Pipeline {
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
       if (label == PointLabel::kDynamic) ++result_.counts.dynamic;
       if (labels_[i] == dynamic::Label::kPending) ++result_.counts.pending;
+      if (label == PointLabel::kDynamic && tests_seen_again())
+        seen_again_.hold({next_scan_id_, input_index_[i]}, correction * world_[i]);
       if (label != PointLabel::kStatic) continue;
       add_to_output_map(correction * world_[i], intensity_[i], {next_scan_id_, input_index_[i]});
     }
@@ -457,6 +473,7 @@ class Pipeline {
   }
 
   bool filters_visibility() const { return settings_.dynamic && settings_.visibility.enabled; }
+  bool tests_seen_again() const { return filters_visibility() && settings_.seen_again.enabled; }
 
   /// The cells next to this frame's dynamic points: new map points there wait for the
   /// visibility test, the others enter the output map at once.
@@ -498,6 +515,22 @@ class Pipeline {
     dropped_.clear();
     visibility_.end_frame(origin, returns_W_.data(), returns_W_.size(), kept_, dropped_);
     publish(kept_, dropped_);
+    if (tests_seen_again()) test_seen_again(origin);
+  }
+
+  /// This scan's static returns test the dynamic points that wait: only a static return can
+  /// see a point again (a mover's own later returns are labelled dynamic).
+  void test_seen_again(const Eigen::Vector3f& origin) {
+    static_returns_W_.clear();
+    for (std::size_t i = 0; i < labels_.size(); ++i)
+      if (labels_[i] == dynamic::Label::kStatic) static_returns_W_.push_back(returns_W_[i]);
+    confirmed_.clear();
+    unconfirmed_.clear();
+    seen_again_.end_frame(origin, static_returns_W_.data(), static_returns_W_.size(), confirmed_,
+                          unconfirmed_);
+    for (const PointOrigin& o : confirmed_)
+      result_.late_labels.push_back({o.scan_id, o.input_index, PointLabel::kStatic});
+    result_.counts.seen_again += confirmed_.size();
   }
 
   /// A seen-through point was a mover the detector missed: its voxel is freed and its label
@@ -595,6 +628,9 @@ class Pipeline {
   dynamic::DynamicDetector<> detector_;
   map::ColoredMap output_map_;
   map::VisibilityFilter<HeldPoint> visibility_;
+  map::VisibilityFilter<PointOrigin> seen_again_;  ///< dynamic points waiting to be seen again
+  std::vector<Eigen::Vector3f> static_returns_W_;
+  std::vector<PointOrigin> confirmed_, unconfirmed_;
   lidar::RangeFilterSettings range_;
 
   std::optional<TimeNs> clock_origin_;

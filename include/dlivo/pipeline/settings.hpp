@@ -15,6 +15,16 @@
 
 namespace dlivo::pipeline {
 
+/// A point labelled dynamic that later static returns see again in place (a return at its
+/// range, in its direction cell) `min_seen` times, and that none sees through, is structure
+/// the detector mistook, most often a surface a mover had hidden and just uncovered, which
+/// reads as new next to the mover: it is relabelled static. A mover does not stay in place
+/// for its own later returns, and those are labelled dynamic, so they never count.
+struct SeenAgainSettings {
+  bool enabled = true;
+  int min_seen = 3;  ///< later scans that must see the point in place [count]
+};
+
 struct PipelineSettings {
   bool dynamic = true;       ///< false: every valid point is static (the static-world baseline)
   bool time_delayed = true;  ///< false: unknown points are classified at once (paper's w/o TD)
@@ -48,6 +58,9 @@ struct PipelineSettings {
   /// With the dynamic detector on, new output-map points wait and are dropped when later
   /// scans see through them (a mover the detector missed); `enabled` false: no wait.
   map::VisibilityFilterSettings visibility;
+  /// With the visibility filter on, this frame's dynamic points wait too, tested by later
+  /// scans' static returns the same way (same cells, margins and wait).
+  SeenAgainSettings seen_again;
 };
 
 /// The defaults, with the overrides a sensor's traits struct states.
