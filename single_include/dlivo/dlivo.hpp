@@ -14378,22 +14378,22 @@ class Pipeline {
   /// Labels out, static points into the long-term map and the output map, late fates too.
   void update_maps() {
     ScopedStage stage(result_.timing, Stage::kMap);
-    const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
+    place_with_updated_pose();
     late_static_.clear();
-    if (filters_visibility()) mark_near_dynamic(correction);
+    if (filters_visibility()) mark_near_dynamic();
     for (std::size_t i = 0; i < labels_.size(); ++i) {
       // The output map's voxel set outgrows the caches: its slots are fetched well ahead.
       const std::size_t ahead = i + kPrefetchDistance;
       if (ahead < labels_.size() && labels_[ahead] == dynamic::Label::kStatic)
-        output_map_.prefetch(correction * world_[ahead]);
+        output_map_.prefetch(returns_W_[ahead]);
       const PointLabel label = dynamic::to_point_label(labels_[i]);
       result_.labels[input_index_[i]] = static_cast<std::uint8_t>(label);
       if (label == PointLabel::kDynamic) ++result_.counts.dynamic;
       if (labels_[i] == dynamic::Label::kPending) ++result_.counts.pending;
       if (label == PointLabel::kDynamic && tests_seen_again())
-        seen_again_.hold({next_scan_id_, input_index_[i]}, correction * world_[i]);
+        seen_again_.hold({next_scan_id_, input_index_[i]}, returns_W_[i]);
       if (label != PointLabel::kStatic) continue;
-      add_to_output_map(correction * world_[i], intensity_[i], {next_scan_id_, input_index_[i]});
+      add_to_output_map(returns_W_[i], intensity_[i], {next_scan_id_, input_index_[i]});
     }
     if (settings_.dynamic) collect_released();
     if (estimator_) {
@@ -14402,8 +14402,16 @@ class Pipeline {
       if (!map_built_this_frame_) estimator_->insert_update_points();
       if (!late_static_.empty()) estimator_->insert(late_static_);
     }
-    if (filters_visibility()) test_visibility(correction);
+    if (filters_visibility()) test_visibility();
     output_map_.maintain(T_upd_.translation().cast<float>());
+  }
+
+  /// returns_W_ = this scan's valid points placed with the updated pose, once per frame for
+  /// the output map, the visibility tests and their near-dynamic cells.
+  void place_with_updated_pose() {
+    const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
+    returns_W_.resize(world_.size());
+    for (std::size_t i = 0; i < world_.size(); ++i) returns_W_[i] = correction * world_[i];
   }
 
   bool filters_visibility() const { return settings_.dynamic && settings_.visibility.enabled; }
@@ -14411,7 +14419,7 @@ class Pipeline {
 
   /// The cells next to this frame's dynamic points: new map points there wait for the
   /// visibility test, the others enter the output map at once.
-  void mark_near_dynamic(const Eigen::Isometry3f& correction) {
+  void mark_near_dynamic() {
     const map::VisibilityFilterSettings& v = settings_.visibility;
     near_dynamic_.clear();
     if (v.near_dynamic_cell <= 0.0) return;
@@ -14421,7 +14429,7 @@ class Pipeline {
       const bool mover = labels_[i] == dynamic::Label::kDynamic ||
                          (v.near_pending && labels_[i] == dynamic::Label::kPending);
       if (!mover) continue;
-      const Eigen::Vector3f p = correction * world_[i];
+      const Eigen::Vector3f& p = returns_W_[i];
       dynamic_cells_.try_emplace(search::voxel_of(p.x(), p.y(), p.z(), inv), 1);
     }
     dynamic_cells_.for_each([&](const VoxelKey& k, std::uint8_t) {
@@ -14441,9 +14449,7 @@ class Pipeline {
 
   /// This scan (every valid return, at the updated pose) tests the points that wait; those
   /// whose wait ended reach the output map, or free their voxel when seen through.
-  void test_visibility(const Eigen::Isometry3f& correction) {
-    returns_W_.resize(world_.size());
-    for (std::size_t i = 0; i < world_.size(); ++i) returns_W_[i] = correction * world_[i];
+  void test_visibility() {
     const Eigen::Vector3f origin = (T_upd_ * calib_.lidar.T_imu_lidar).translation().cast<float>();
     kept_.clear();
     dropped_.clear();
@@ -14583,7 +14589,7 @@ class Pipeline {
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
   std::vector<Eigen::Vector3f> static_W_, masked_W_;
-  std::vector<Eigen::Vector3f> returns_W_;
+  std::vector<Eigen::Vector3f> returns_W_;  ///< world_ with the updated pose (update_maps)
   std::vector<HeldPoint> kept_, dropped_;
   search::VoxelHashMap<std::uint8_t> dynamic_cells_, near_dynamic_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
