@@ -34,6 +34,7 @@ struct Options {
   std::string poses;
   bool no_dynamic = false;
   bool no_td = false;
+  bool no_sparse_read = false;
   bool no_visibility = false;
   bool no_seen_again = false;
   bool no_vio = false;
@@ -143,6 +144,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
       dlivo::pipeline::default_settings_for(reader.calibration());
   settings.dynamic = !o.no_dynamic;
   settings.time_delayed = !o.no_td;
+  settings.detector.read_sparse_at_last_retry = !o.no_sparse_read;
   settings.visibility.enabled = !o.no_visibility;
   settings.seen_again.enabled = !o.no_seen_again;
   settings.vio = !o.no_vio && reader.has_camera();
@@ -277,6 +279,10 @@ int main(int argc, char** argv) {
                  "known body poses (TUM file): skip odometry, clean the map with these poses");
   app.add_flag("--no-dynamic", o.no_dynamic, "no dynamic detection: every point is static");
   app.add_flag("--no-td", o.no_td, "no time-delayed re-evaluation: unknown points decided at once");
+  app.add_flag("--no-sparse-read", o.no_sparse_read,
+               "the paper's rule: a queued point still short of K neighbours at its last retry "
+               "is discarded (by default it is read from the neighbours it has, and kept if "
+               "stable)");
   app.add_flag("--no-visibility", o.no_visibility,
                "map points do not wait for later scans to confirm them (none is dropped when "
                "seen through, and no dynamic point is relabelled static when seen again)");

@@ -1475,6 +1475,9 @@ class DelayedQueue {
     return true;
   }
 
+  /// Whether the next re-evaluation of e is its last: undecided then, it is discarded.
+  bool last_try(const PendingEntry& e) const { return e.retries + 1 >= settings_.max_retries; }
+
   /// Re-evaluate every queued entry with `evaluate(const PendingEntry&) -> Decision`.
   /// Decided entries release their members with that fate; an undecided entry that has used
   /// its last retry is discarded. Survivors stay in arrival order.
@@ -3240,6 +3243,13 @@ struct DetectorSettings {
   /// the same (a failed rule is "unknown" either way) and the failing queries, the costliest,
   /// stop early; the too-far reason is then reported as too few neighbours.
   bool stop_at_threshold = true;
+  /// At a queued point's last retry, a neighbourhood still short of K within the distance
+  /// threshold is read from the neighbours it has, if at least 5 of them span min_bins
+  /// temporal bins with none dominating: a stable reading makes the point static, anything
+  /// else discards it as before. Far structure sampled sparsely never gathers K neighbours
+  /// however long it waits (a fixed sensor samples the same spots at every sweep), so the
+  /// paper's rule discards it and the map loses those places. false: the paper's rule.
+  bool read_sparse_at_last_retry = true;
   /// All scan origins of the window within this distance: the sensor counts as fixed [m].
   double sensor_static_tolerance = 0.02;
 
@@ -3338,6 +3348,8 @@ enum class Reason : std::uint8_t {
   kBinDominates,
   kAmbiguous,
   kGrazing,
+  kSparseStable,  ///< at its last retry, stable on fewer than K neighbours
+                  ///< (read_sparse_at_last_retry)
   kCount
 };
 
@@ -3380,9 +3392,10 @@ class StClassifier {
   /// (the paper's "w/o TD") nothing is unknown: a point whose neighbourhood fails the validity
   /// rules, or whose reading is not trusted (ambiguous, grazing), is classified at once by the
   /// temporal component of the normal it has, stable when there are too few neighbours to
-  /// fit one.
+  /// fit one. `last_try`: a queued point's last retry, where read_sparse_at_last_retry applies.
   PointEvaluation evaluate(const ShortTermMap& map, const Eigen::Vector3f& q, float t_query,
-                           const Eigen::Vector3f& origin, bool sensor_static) {
+                           const Eigen::Vector3f& origin, bool sensor_static,
+                           bool last_try = false) {
     PointEvaluation ev;
     const double range = (q - origin).norm();
     search::TimedKnnParams params = knn_;
@@ -3404,6 +3417,12 @@ class StClassifier {
         check_neighbourhood(nb_, n, t_query, settings_.neighbourhood, range);
     const bool td = settings_.time_delayed;
     if (status != NeighbourhoodStatus::kValid && td) {
+      if (last_try && settings_.read_sparse_at_last_retry &&
+          sparse_stable(n, q, t_query, origin, sensor_static, max_d)) {
+        ev.state = PointState::kStable;
+        ev.reason = Reason::kSparseStable;
+        return ev;
+      }
       ev.reason = static_cast<Reason>(static_cast<int>(Reason::kTooFewNeighbours) +
                                       static_cast<int>(status) -
                                       static_cast<int>(NeighbourhoodStatus::kTooFewNeighbours));
@@ -3458,6 +3477,29 @@ class StClassifier {
     const int bins =
         search::temporal_bin(last, t_query, inv) - search::temporal_bin(first, t_query, inv) + 1;
     return bins * knn_.max_per_bin < knn_.k;
+  }
+
+  /// Whether the n neighbours found (sorted by distance) read stable on their own: those
+  /// within max_d, at least kMinFit of them, satisfy every validity rule with K taken as
+  /// their number, and their S-T normal reads stable. Only the K rule is relaxed: the
+  /// neighbours still span min_bins temporal bins, none dominating, so the reading says the
+  /// place held a surface at rest over several sweeps; a mover's few neighbours are spread
+  /// along its path in time and do not read stable.
+  bool sparse_stable(int n, const Eigen::Vector3f& q, float t_query, const Eigen::Vector3f& origin,
+                     bool sensor_static, double max_d) const {
+    const auto max_d2 = static_cast<float>(max_d * max_d);
+    int within = 0;
+    while (within < n && nb_[within].d2 <= max_d2) ++within;
+    if (within < kMinFit) return false;
+    NeighbourhoodRules rules = settings_.neighbourhood;
+    rules.k = within;
+    if (check_neighbourhood(nb_, within, t_query, rules) != NeighbourhoodStatus::kValid)
+      return false;
+    const auto cov = st_covariance<Scalar>(nb_, within, q, t_query,
+                                           static_cast<Scalar>(settings_.st_normal.time_scale));
+    return read_st_normal<Scalar>(cov, (q - origin).template cast<Scalar>(), sensor_static,
+                                  settings_.st_normal)
+               .reading == StReading::kStable;
   }
 
   /// The neighbours of the last evaluate() (sorted by distance).
@@ -3680,7 +3722,8 @@ class DynamicDetector {
           // belongs to it whatever its late normal says: once the mover has left, its old
           // surface has no temporal neighbours left to read.
           if (!structure && memory_.confirmed_since(e.q, t - bin)) return Decision::kDynamic;
-          const PointEvaluation ev = classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_);
+          const PointEvaluation ev =
+              classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, queue_.last_try(e));
           if (ev.state == PointState::kUnknown) return Decision::kRetry;
           if (ev.state == PointState::kStable || structure) return Decision::kStatic;
           return Decision::kDynamic;

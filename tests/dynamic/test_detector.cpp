@@ -1,6 +1,7 @@
 // The detector end to end on small generated scenes: a static room stays static, a walking
 // box is found, a stopped walker stays dynamic while the memory lasts and turns static after,
-// invalid points never enter the maps, and the w/o-TD and disabled modes behave as specified.
+// invalid points never enter the maps, the w/o-TD and disabled modes behave as specified, and
+// at the last retry a sparse spot at rest turns static while a sparse mover is discarded.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/detector.hpp>
 
@@ -189,4 +190,46 @@ TEST_CASE("a pose correction moves the current scan and its queued points") {
         doctest::Approx(z_scan / scan.points.size() + 0.25).epsilon(1e-4));
   CHECK(n_queue > 0);
   CHECK_THROWS_AS(DynamicDetector<>().correct_current(delta), dlivo::Error);
+}
+
+TEST_CASE("a sparse spot at rest is static at its last retry; a sparse mover is discarded") {
+  // A fixed sensor, far and sparse returns: one per sweep on a spot at rest 20 m away, one per
+  // sweep on a surface coming towards the sensor at 1 m/s. Neither ever has K = 20 neighbours.
+  auto run = [](bool sparse_read, Fate& spot_fate, Fate& mover_fate, int& decided_at) {
+    DetectorSettings s;
+    s.read_sparse_at_last_retry = sparse_read;
+    DynamicDetector<> det(s);
+    std::vector<Label> labels;
+    spot_fate = mover_fate = Fate::kDynamic;
+    decided_at = -1;
+    for (int k = 0; k < 10; ++k) {
+      const float jitter = 0.004f * static_cast<float>((k * 7) % 5 - 2);
+      const std::vector<Eigen::Vector3f> points{
+          {20.0f + jitter, 0.0f, jitter}, {21.0f - 0.1f * static_cast<float>(k), 10.0f, 0.0f}};
+      const std::vector<double> times(2, 0.1 * (k + 1));
+      dlivo::dynamic::ScanView view;
+      view.scan_id = static_cast<std::uint64_t>(k);
+      view.points = points.data();
+      view.times = times.data();
+      view.size = points.size();
+      view.end_time = times[0];
+      det.classify(view, labels);
+      if (k == 0) CHECK(labels == std::vector<Label>{Label::kPending, Label::kPending});
+      for (const auto& r : det.released()) {
+        if (r.scan_id != 0) continue;
+        (r.index == 0 ? spot_fate : mover_fate) = r.fate;
+        decided_at = k;
+      }
+    }
+  };
+  Fate spot = Fate::kDynamic, mover = Fate::kDynamic;
+  int at = -1;
+  run(true, spot, mover, at);
+  CHECK(spot == Fate::kStatic);
+  CHECK(mover == Fate::kDiscarded);
+  CHECK(at == 6);               // the sixth re-evaluation, as without the reading
+  run(false, spot, mover, at);  // the paper's rule
+  CHECK(spot == Fate::kDiscarded);
+  CHECK(mover == Fate::kDiscarded);
+  CHECK(at == 6);
 }

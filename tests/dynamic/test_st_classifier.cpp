@@ -1,7 +1,8 @@
 // The speed shortcuts of the S-T reading change no decision: stopping the neighbour search at
 // the distance threshold keeps every state of the full search (with TD), and the
 // coarse-to-fine reading labels a walking pedestrian and a static room like the reading of
-// every query voxel.
+// every query voxel; at a queued point's last retry, a sparse neighbourhood at rest reads
+// stable and a sparse mover does not.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/detector.hpp>
 #include <dlivo/dynamic/st_classifier.hpp>
@@ -140,5 +141,76 @@ TEST_CASE("a window of too few sweeps for K capped neighbours is unknown without
     CAPTURE(k);
     if (k < 2) CHECK(searched == 0);  // one or two sweeps touch at most 3 bins: 6 x 3 < 20
     if (k == 4) CHECK(skipped == 0);  // five sweeps can fill K
+  }
+}
+
+namespace {
+/// A fixed sensor at the origin whose 10 sweeps each hold the points `at(sweep)` returns,
+/// stamped at the sweep's end.
+template <typename At>
+ShortTermMap sparse_window(At&& at) {
+  ShortTermMap map;
+  for (int k = 0; k < 10; ++k) {
+    const std::vector<Eigen::Vector3f> pts = at(k);
+    const double end = 0.1 * (k + 1);
+    const std::vector<double> times(pts.size(), end);
+    map.insert_scan(pts.data(), times.data(), nullptr, pts.size(), Eigen::Vector3d::Zero(), end);
+  }
+  return map;
+}
+}  // namespace
+
+TEST_CASE(
+    "at the last retry a sparse neighbourhood at rest reads stable, a sparse mover does not") {
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  auto jitter = [&] { return Eigen::Vector3f(noise(rng), noise(rng), noise(rng)); };
+  const Eigen::Vector3f spot(20.0f, 0.0f, 0.0f);  // far: one return per sweep lands here
+  const Eigen::Vector3f origin = Eigen::Vector3f::Zero();
+  DetectorSettings s;
+  StClassifier<float> classifier(s);
+  auto read = [&](const ShortTermMap& map, bool last_try) {
+    return classifier.evaluate(map, spot, map.local_time(1.0), origin, true, last_try);
+  };
+
+  SUBCASE("a spot at rest, one return per sweep: 10 neighbours in 10 bins") {
+    const ShortTermMap map =
+        sparse_window([&](int) { return std::vector<Eigen::Vector3f>{spot + jitter()}; });
+    const auto before = read(map, false);
+    CHECK(before.state == PointState::kUnknown);
+    CHECK(before.reason == Reason::kTooFewNeighbours);
+    CHECK(before.neighbours == 10);
+    const auto last = read(map, true);
+    CHECK(last.state == PointState::kStable);
+    CHECK(last.reason == Reason::kSparseStable);
+    DetectorSettings paper = s;
+    paper.read_sparse_at_last_retry = false;
+    StClassifier<float> discarding(paper);
+    CHECK(discarding.evaluate(map, spot, map.local_time(1.0), origin, true, true).state ==
+          PointState::kUnknown);
+  }
+  SUBCASE("a surface moving towards the sensor at 1 m/s: a few returns along its path") {
+    const ShortTermMap map = sparse_window([&](int k) {
+      return std::vector<Eigen::Vector3f>{spot + Eigen::Vector3f(0.1f * (9 - k), 0, 0) + jitter()};
+    });
+    const auto last = read(map, true);
+    CHECK(last.neighbours >= 5);  // the returns within the threshold: something to read
+    CHECK(last.state == PointState::kUnknown);
+  }
+  SUBCASE("fewer than 5 neighbours, or all of one sweep, stay unknown") {
+    const ShortTermMap few = sparse_window([&](int k) {
+      return k < 6 ? std::vector<Eigen::Vector3f>{} : std::vector<Eigen::Vector3f>{spot + jitter()};
+    });
+    CHECK(read(few, true).neighbours == 4);
+    CHECK(read(few, true).state == PointState::kUnknown);
+    // Every sweep holds something (elsewhere), so the window spans its bins and is searched.
+    const ShortTermMap one_sweep = sparse_window([&](int k) {
+      std::vector<Eigen::Vector3f> pts{spot + Eigen::Vector3f(0, 5, 0)};
+      if (k == 9)
+        for (int i = 0; i < 8; ++i) pts.push_back(spot + Eigen::Vector3f(0, 0.05f * i, 0));
+      return pts;
+    });
+    CHECK(read(one_sweep, true).neighbours == 6);  // the bin cap: 30 % of K
+    CHECK(read(one_sweep, true).state == PointState::kUnknown);
   }
 }

@@ -97,6 +97,9 @@ class DelayedQueue {
     return true;
   }
 
+  /// Whether the next re-evaluation of e is its last: undecided then, it is discarded.
+  bool last_try(const PendingEntry& e) const { return e.retries + 1 >= settings_.max_retries; }
+
   /// Re-evaluate every queued entry with `evaluate(const PendingEntry&) -> Decision`.
   /// Decided entries release their members with that fate; an undecided entry that has used
   /// its last retry is discarded. Survivors stay in arrival order.

@@ -244,7 +244,8 @@ class DynamicDetector {
           // belongs to it whatever its late normal says: once the mover has left, its old
           // surface has no temporal neighbours left to read.
           if (!structure && memory_.confirmed_since(e.q, t - bin)) return Decision::kDynamic;
-          const PointEvaluation ev = classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_);
+          const PointEvaluation ev =
+              classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, queue_.last_try(e));
           if (ev.state == PointState::kUnknown) return Decision::kRetry;
           if (ev.state == PointState::kStable || structure) return Decision::kStatic;
           return Decision::kDynamic;

@@ -39,6 +39,13 @@ struct DetectorSettings {
   /// the same (a failed rule is "unknown" either way) and the failing queries, the costliest,
   /// stop early; the too-far reason is then reported as too few neighbours.
   bool stop_at_threshold = true;
+  /// At a queued point's last retry, a neighbourhood still short of K within the distance
+  /// threshold is read from the neighbours it has, if at least 5 of them span min_bins
+  /// temporal bins with none dominating: a stable reading makes the point static, anything
+  /// else discards it as before. Far structure sampled sparsely never gathers K neighbours
+  /// however long it waits (a fixed sensor samples the same spots at every sweep), so the
+  /// paper's rule discards it and the map loses those places. false: the paper's rule.
+  bool read_sparse_at_last_retry = true;
   /// All scan origins of the window within this distance: the sensor counts as fixed [m].
   double sensor_static_tolerance = 0.02;
 

@@ -29,6 +29,8 @@ enum class Reason : std::uint8_t {
   kBinDominates,
   kAmbiguous,
   kGrazing,
+  kSparseStable,  ///< at its last retry, stable on fewer than K neighbours
+                  ///< (read_sparse_at_last_retry)
   kCount
 };
 
@@ -71,9 +73,10 @@ class StClassifier {
   /// (the paper's "w/o TD") nothing is unknown: a point whose neighbourhood fails the validity
   /// rules, or whose reading is not trusted (ambiguous, grazing), is classified at once by the
   /// temporal component of the normal it has, stable when there are too few neighbours to
-  /// fit one.
+  /// fit one. `last_try`: a queued point's last retry, where read_sparse_at_last_retry applies.
   PointEvaluation evaluate(const ShortTermMap& map, const Eigen::Vector3f& q, float t_query,
-                           const Eigen::Vector3f& origin, bool sensor_static) {
+                           const Eigen::Vector3f& origin, bool sensor_static,
+                           bool last_try = false) {
     PointEvaluation ev;
     const double range = (q - origin).norm();
     search::TimedKnnParams params = knn_;
@@ -95,6 +98,12 @@ class StClassifier {
         check_neighbourhood(nb_, n, t_query, settings_.neighbourhood, range);
     const bool td = settings_.time_delayed;
     if (status != NeighbourhoodStatus::kValid && td) {
+      if (last_try && settings_.read_sparse_at_last_retry &&
+          sparse_stable(n, q, t_query, origin, sensor_static, max_d)) {
+        ev.state = PointState::kStable;
+        ev.reason = Reason::kSparseStable;
+        return ev;
+      }
       ev.reason = static_cast<Reason>(static_cast<int>(Reason::kTooFewNeighbours) +
                                       static_cast<int>(status) -
                                       static_cast<int>(NeighbourhoodStatus::kTooFewNeighbours));
@@ -149,6 +158,29 @@ class StClassifier {
     const int bins =
         search::temporal_bin(last, t_query, inv) - search::temporal_bin(first, t_query, inv) + 1;
     return bins * knn_.max_per_bin < knn_.k;
+  }
+
+  /// Whether the n neighbours found (sorted by distance) read stable on their own: those
+  /// within max_d, at least kMinFit of them, satisfy every validity rule with K taken as
+  /// their number, and their S-T normal reads stable. Only the K rule is relaxed: the
+  /// neighbours still span min_bins temporal bins, none dominating, so the reading says the
+  /// place held a surface at rest over several sweeps; a mover's few neighbours are spread
+  /// along its path in time and do not read stable.
+  bool sparse_stable(int n, const Eigen::Vector3f& q, float t_query, const Eigen::Vector3f& origin,
+                     bool sensor_static, double max_d) const {
+    const auto max_d2 = static_cast<float>(max_d * max_d);
+    int within = 0;
+    while (within < n && nb_[within].d2 <= max_d2) ++within;
+    if (within < kMinFit) return false;
+    NeighbourhoodRules rules = settings_.neighbourhood;
+    rules.k = within;
+    if (check_neighbourhood(nb_, within, t_query, rules) != NeighbourhoodStatus::kValid)
+      return false;
+    const auto cov = st_covariance<Scalar>(nb_, within, q, t_query,
+                                           static_cast<Scalar>(settings_.st_normal.time_scale));
+    return read_st_normal<Scalar>(cov, (q - origin).template cast<Scalar>(), sensor_static,
+                                  settings_.st_normal)
+               .reading == StReading::kStable;
   }
 
   /// The neighbours of the last evaluate() (sorted by distance).
