@@ -72,3 +72,40 @@ TEST_CASE("any_cell_in_box asks about exactly the cells a radius search visits")
     }
   }
 }
+
+TEST_CASE("build_parent gives exactly the grid build() gives at twice the edge") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+  std::uniform_int_distribution<int> step(-30, 30);
+  const float cell = 0.2f;
+  std::vector<Eigen::Vector3f> pts(6000);
+  std::vector<std::uint8_t> mask(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    // A third of the points sit on voxel boundaries of every level (multiples of the edge),
+    // where a key computed another way would first disagree.
+    pts[i] = i % 3 == 0 ? Eigen::Vector3f(cell * static_cast<float>(step(rng)),
+                                          cell * static_cast<float>(step(rng)), u(rng))
+                        : Eigen::Vector3f(u(rng), u(rng), u(rng));
+    mask[i] = i % 5 == 0 ? 0 : 1;
+  }
+  dlivo::search::PointGrid fine, parent, grandparent, ref;
+  fine.build(pts.data(), pts.size(), cell, mask.data());
+  parent.build_parent(fine);
+  grandparent.build_parent(parent);
+  auto same = [&](const dlivo::search::PointGrid& got, float edge) {
+    ref.build(pts.data(), pts.size(), edge, mask.data());
+    CHECK(got.cell_size() == ref.cell_size());
+    CHECK(got.inv_cell_size() == ref.inv_cell_size());
+    REQUIRE(got.num_cells() == ref.num_cells());
+    CHECK(got.num_points() == ref.num_points());
+    for (std::size_t c = 0; c < ref.num_cells(); ++c) {
+      REQUIRE(got.cell_key(c) == ref.cell_key(c));  // same numbering
+      REQUIRE(std::equal(got.cell_begin(c), got.cell_end(c), ref.cell_begin(c), ref.cell_end(c)));
+      CHECK(got.find_cell(ref.cell_key(c)) == static_cast<std::int32_t>(c));
+    }
+    for (std::size_t i = 0; i < pts.size(); ++i) REQUIRE(got.cell_of(i) == ref.cell_of(i));
+  };
+  same(parent, 2.0f * cell);
+  same(grandparent, 4.0f * cell);
+  CHECK(grandparent.num_cells() < parent.num_cells());
+}

@@ -272,7 +272,9 @@ class DynamicDetector {
     cell_state_.resize(rep_.size());
     seeds_.clear();
     const int levels = downsample_ ? settings_.coarse_levels : 0;
-    for (int l = levels; l >= 1; --l) read_level(scan, l, levels, cell, origin);
+    for (int l = 1; l <= levels; ++l)  // each level's voxels are its finer level's, halved
+      coarse_[l - 1].grid.build_parent(l == 1 ? scan_grid_ : coarse_[l - 2].grid);
+    for (int l = levels; l >= 1; --l) read_level(scan, l, levels, origin);
     if (downsample_) {
       spatial_order(scan_grid_);
     } else {
@@ -314,9 +316,8 @@ class DynamicDetector {
   /// One coarse level l (voxels of 2^l query voxels): read the voxels whose parent at level
   /// l + 1 is refined (all at the top level), inherit the parent's state elsewhere, then mark
   /// for refinement every voxel of this level next to one that does not read stable.
-  void read_level(const ScanView& scan, int l, int top, float cell, const Eigen::Vector3f& origin) {
+  void read_level(const ScanView& scan, int l, int top, const Eigen::Vector3f& origin) {
     CoarseLevel& lv = coarse_[static_cast<std::size_t>(l - 1)];
-    lv.grid.build(scan.points, scan.size, cell * static_cast<float>(1 << l), valid_.data());
     const std::size_t cells = lv.grid.num_cells();
     lv.state.resize(cells);
     lv.refine.assign(cells, 0);

@@ -51,15 +51,43 @@ class PointGrid {
       cell_of_[i] = last_cell;
       ++counts_[static_cast<std::size_t>(last_cell)];
     }
-    // Prefix sums, then scatter: members of a cell keep their input order.
-    offsets_.assign(counts_.size() + 1, 0);
-    for (std::size_t c = 0; c < counts_.size(); ++c) offsets_[c + 1] = offsets_[c] + counts_[c];
-    members_.resize(offsets_.back());
-    for (std::size_t c = 0; c < counts_.size(); ++c) counts_[c] = offsets_[c];
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::int32_t c = cell_of_[i];
-      if (c >= 0) members_[counts_[static_cast<std::size_t>(c)]++] = static_cast<std::uint32_t>(i);
+    scatter_members();
+  }
+
+  /// Index the points of `fine` in voxels of twice its edge, exactly as build() would with
+  /// edge 2 s and the same mask: a fine key halved (rounding down) is the coarse key, since
+  /// floor(floor(x / s) / 2) = floor(x / 2s) and 1 / 2s is 1 / s halved exactly in floating
+  /// point. Fine cells are numbered by their first member, so taking coarse cells in the order
+  /// the fine cells reach them numbers them by first member too, as build() does; members keep
+  /// their input order. One hash lookup per fine cell instead of one per run of points.
+  void build_parent(const PointGrid& fine) {
+    DLIVO_ENSURE(&fine != this, "PointGrid::build_parent: the fine grid must be another grid");
+    points_ = fine.points_;
+    n_ = fine.n_;
+    cell_size_ = 2.0f * fine.cell_size_;
+    inv_ = 0.5f * fine.inv_;
+    index_.clear();
+    cell_keys_.clear();
+    counts_.clear();
+    parent_of_.resize(fine.num_cells());
+    for (std::size_t c = 0; c < fine.num_cells(); ++c) {
+      const VoxelKey& k = fine.cell_keys_[c];
+      const VoxelKey key{half_down(k.x), half_down(k.y), half_down(k.z)};
+      const auto [id, inserted] =
+          index_.try_emplace(key, static_cast<std::int32_t>(cell_keys_.size()));
+      if (inserted) {
+        cell_keys_.push_back(key);
+        counts_.push_back(0);
+      }
+      parent_of_[c] = *id;
+      counts_[static_cast<std::size_t>(*id)] += static_cast<std::uint32_t>(fine.cell_size_of(c));
     }
+    cell_of_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const std::int32_t f = fine.cell_of_[i];
+      cell_of_[i] = f < 0 ? -1 : parent_of_[static_cast<std::size_t>(f)];
+    }
+    scatter_members();
   }
 
   float cell_size() const { return cell_size_; }
@@ -115,10 +143,25 @@ class PointGrid {
     counts_.reserve(cells);
     offsets_.reserve(cells + 1);
     cell_of_.reserve(points);
+    parent_of_.reserve(cells);
     members_.reserve(points);
   }
 
  private:
+  static std::int32_t half_down(std::int32_t k) { return k < 0 ? (k - 1) / 2 : k / 2; }
+
+  /// Prefix sums of counts_, then scatter: members of a cell keep their input order.
+  void scatter_members() {
+    offsets_.assign(counts_.size() + 1, 0);
+    for (std::size_t c = 0; c < counts_.size(); ++c) offsets_[c + 1] = offsets_[c] + counts_[c];
+    members_.resize(offsets_.back());
+    for (std::size_t c = 0; c < counts_.size(); ++c) counts_[c] = offsets_[c];
+    for (std::size_t i = 0; i < n_; ++i) {
+      const std::int32_t c = cell_of_[i];
+      if (c >= 0) members_[counts_[static_cast<std::size_t>(c)]++] = static_cast<std::uint32_t>(i);
+    }
+  }
+
   const Eigen::Vector3f* points_ = nullptr;
   std::size_t n_ = 0;
   float cell_size_ = 1.0f;
@@ -128,6 +171,7 @@ class PointGrid {
   std::vector<std::uint32_t> counts_;
   std::vector<std::uint32_t> offsets_;
   std::vector<std::int32_t> cell_of_;
+  std::vector<std::int32_t> parent_of_;  ///< build_parent(): coarse cell of each fine cell
   std::vector<std::uint32_t> members_;
 };
 
