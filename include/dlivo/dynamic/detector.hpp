@@ -83,11 +83,15 @@ class DynamicDetector {
     const std::size_t n = Traits::kPointsPerScan;
     const auto scans = static_cast<std::size_t>(std::ceil(s.short_term.window * 10.0)) + 2;
     map_.reserve(n, scans);
-    scan_grid_.reserve(n, n);
+    // The voxel indexes are sized for the cells a scan fills (a 0.2 m voxel holds about four
+    // points of an OS1-32 scan; they grow once if a scan fills more), not for one cell per
+    // point: a table four times too large misses the cache at every lookup and costs its
+    // whole size to clear at every frame.
+    scan_grid_.reserve(n, n / 4);
     DLIVO_ENSURE(s.coarse_levels >= 0 && s.coarse_levels <= kMaxCoarseLevels,
                  "DynamicDetector: coarse_levels must be in [0, 4]");
     for (CoarseLevel& l : coarse_) {
-      l.grid.reserve(n, n);
+      l.grid.reserve(n, n / 16);
       l.state.reserve(n);
       l.refine.reserve(n);
     }
@@ -101,7 +105,7 @@ class DynamicDetector {
     released_.reserve(s.queue.max_members + n);
     scc_.reserve(n);
     static_voxels_.reserve(n);
-    for (int l = 0; l <= kMaxCoarseLevels; ++l) stable_[l].reserve(n >> (2 * l));  // ~4x fewer
+    for (int l = 0; l <= kMaxCoarseLevels; ++l) stable_[l].reserve(n >> (2 * l + 2));
     has_current_ = false;
     frames_ = 0;
   }
