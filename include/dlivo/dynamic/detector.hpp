@@ -266,16 +266,20 @@ class DynamicDetector {
                                                       : settings_.consistency.upsample_radius);
     scan_grid_.build(scan.points, n, cell, valid_.data());
     rep_.clear();
+    const int levels = downsample_ ? settings_.coarse_levels : 0;
     if (downsample_) {
-      for (std::size_t c = 0; c < scan_grid_.num_cells(); ++c)
-        rep_.push_back(representative(scan, scan_grid_, c));
+      // With coarse levels, a query cell whose coarse voxel is not refined inherits its state
+      // and needs no query point: only the cells read get one (unstable and unknown cells,
+      // the only ones seeds and the queue take, are always read).
+      rep_.assign(scan_grid_.num_cells(), kNoPoint);
+      if (levels == 0)
+        for (std::size_t c = 0; c < rep_.size(); ++c) rep_[c] = representative(scan, scan_grid_, c);
     } else {
       for (std::size_t i = 0; i < n; ++i)
         if (valid_[i]) rep_.push_back(static_cast<std::uint32_t>(i));
     }
     cell_state_.resize(rep_.size());
     seeds_.clear();
-    const int levels = downsample_ ? settings_.coarse_levels : 0;
     for (int l = 1; l <= levels; ++l)  // each level's voxels are its finer level's, halved
       coarse_[l - 1].grid.build_parent(l == 1 ? scan_grid_ : coarse_[l - 2].grid);
     for (int l = levels; l >= 1; --l) read_level(scan, l, levels, origin);
@@ -286,11 +290,15 @@ class DynamicDetector {
       for (std::size_t c = 0; c < rep_.size(); ++c) order_[c] = static_cast<std::uint32_t>(c);
     }
     for (const std::uint32_t c : order_) {
-      const std::uint32_t r = rep_[c];
-      if (levels > 0 && !refined(coarse_[0], r)) {
-        cell_state_[c] = inherited(coarse_[0], r);  // stable, read at a coarser resolution
-        continue;
+      if (levels > 0) {
+        const std::uint32_t member = *scan_grid_.cell_begin(c);  // any: they share the voxel
+        if (!refined(coarse_[0], member)) {
+          cell_state_[c] = inherited(coarse_[0], member);  // stable, read at a coarser resolution
+          continue;
+        }
+        rep_[c] = representative(scan, scan_grid_, c);
       }
+      const std::uint32_t r = rep_[c];
       if (downsample_ && reusable(0, scan_grid_.cell_key(c), scan, r, origin)) {
         cell_state_[c] = PointState::kStable;
         continue;
@@ -537,7 +545,8 @@ class DynamicDetector {
     }
   }
 
-  static constexpr float kMaxCoordinate = 4.0e4f;  ///< [m]
+  static constexpr float kMaxCoordinate = 4.0e4f;         ///< [m]
+  static constexpr std::uint32_t kNoPoint = 0xffffffffu;  ///< rep_ of a cell not read
 
   Settings settings_;
   StClassifier<Scalar> classifier_;
