@@ -189,6 +189,19 @@ TEST_CASE(
     CHECK(discarding.evaluate(map, spot, map.local_time(1.0), origin, true, true).state ==
           PointState::kUnknown);
   }
+  SUBCASE("only neighbours within the near threshold count, at any range") {
+    // Four returns on the spot, five 0.45 m away: beyond the near threshold (0.35 m), within
+    // the threshold at 20 m (0.6 m), which the regular rules use.
+    const ShortTermMap map = sparse_window([&](int k) {
+      std::vector<Eigen::Vector3f> pts;
+      if (k >= 6) pts.push_back(spot + jitter());
+      if (k % 2 == 1) pts.push_back(spot + Eigen::Vector3f(0, 0.45f, 0) + jitter());
+      return pts;
+    });
+    const auto last = read(map, true);
+    CHECK(last.neighbours == 9);
+    CHECK(last.state == PointState::kUnknown);
+  }
   SUBCASE("a surface moving towards the sensor at 1 m/s: a few returns along its path") {
     const ShortTermMap map = sparse_window([&](int k) {
       return std::vector<Eigen::Vector3f>{spot + Eigen::Vector3f(0.1f * (9 - k), 0, 0) + jitter()};

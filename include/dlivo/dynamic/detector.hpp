@@ -83,10 +83,9 @@ class DynamicDetector {
     const std::size_t n = Traits::kPointsPerScan;
     const auto scans = static_cast<std::size_t>(std::ceil(s.short_term.window * 10.0)) + 2;
     map_.reserve(n, scans);
-    // The voxel indexes are sized for the cells a scan fills (a 0.2 m voxel holds about four
-    // points of an OS1-32 scan; they grow once if a scan fills more), not for one cell per
-    // point: a table four times too large misses the cache at every lookup and costs its
-    // whole size to clear at every frame.
+    // The voxel indexes are sized for a quarter as many cells as points (they grow if a scan
+    // fills more), not for one cell per point: a table far larger than its content misses
+    // the cache at every lookup and costs its whole size to clear at every frame.
     scan_grid_.reserve(n, n / 4);
     DLIVO_ENSURE(s.coarse_levels >= 0 && s.coarse_levels <= kMaxCoarseLevels,
                  "DynamicDetector: coarse_levels must be in [0, 4]");

@@ -98,8 +98,7 @@ class StClassifier {
         check_neighbourhood(nb_, n, t_query, settings_.neighbourhood, range);
     const bool td = settings_.time_delayed;
     if (status != NeighbourhoodStatus::kValid && td) {
-      if (last_try && settings_.read_sparse_at_last_retry &&
-          sparse_stable(n, q, t_query, origin, sensor_static, max_d)) {
+      if (last_try && settings_.read_sparse_at_last_retry && sparse_stable(n, q, t_query, origin)) {
         ev.state = PointState::kStable;
         ev.reason = Reason::kSparseStable;
         return ev;
@@ -161,24 +160,31 @@ class StClassifier {
   }
 
   /// Whether the n neighbours found (sorted by distance) read stable on their own: those
-  /// within max_d, at least kMinFit of them, satisfy every validity rule with K taken as
-  /// their number, and their S-T normal reads stable. Only the K rule is relaxed: the
-  /// neighbours still span min_bins temporal bins, none dominating, so the reading says the
-  /// place held a surface at rest over several sweeps; a mover's few neighbours are spread
-  /// along its path in time and do not read stable.
-  bool sparse_stable(int n, const Eigen::Vector3f& q, float t_query, const Eigen::Vector3f& origin,
-                     bool sensor_static, double max_d) const {
-    const auto max_d2 = static_cast<float>(max_d * max_d);
+  /// within the near threshold (neighbourhood.max_distance, whatever the range), at least
+  /// kMinFit of them, satisfy every other validity rule with K taken as their number, and
+  /// their S-T normal reads stable. Fewer neighbours are paid for with a tighter ball: the
+  /// neighbours still span min_bins temporal bins, none dominating, close to the query, so
+  /// the reading says the place held a surface at rest over several sweeps; a mover's few
+  /// neighbours are spread along its path in time and do not read stable. (The range-grown
+  /// ball let a few more mover returns through on the fixed corridor runs: RNR 2.64 / 1.26 ->
+  /// 2.73 / 1.33 % at the same SRR.)
+  bool sparse_stable(int n, const Eigen::Vector3f& q, float t_query,
+                     const Eigen::Vector3f& origin) const {
+    const NeighbourhoodRules& near = settings_.neighbourhood;
+    const auto max_d2 = static_cast<float>(near.max_distance * near.max_distance);
     int within = 0;
     while (within < n && nb_[within].d2 <= max_d2) ++within;
     if (within < kMinFit) return false;
-    NeighbourhoodRules rules = settings_.neighbourhood;
+    NeighbourhoodRules rules = near;
     rules.k = within;
-    if (check_neighbourhood(nb_, within, t_query, rules) != NeighbourhoodStatus::kValid)
+    if (check_neighbourhood(nb_, within, t_query, rules, 0.0) != NeighbourhoodStatus::kValid)
       return false;
     const auto cov = st_covariance<Scalar>(nb_, within, q, t_query,
                                            static_cast<Scalar>(settings_.st_normal.time_scale));
-    return read_st_normal<Scalar>(cov, (q - origin).template cast<Scalar>(), sensor_static,
+    // Read as for a resampled surface (sensor_static false: the noise floor, no scan-sheet
+    // rule): among few neighbours exact degeneracies are common (returns on one line through
+    // space-time), and only the floor makes them one null span, whose n_t then shows.
+    return read_st_normal<Scalar>(cov, (q - origin).template cast<Scalar>(), false,
                                   settings_.st_normal)
                .reading == StReading::kStable;
   }
