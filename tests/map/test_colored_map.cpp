@@ -56,6 +56,42 @@ TEST_CASE("retain keeps the keys near a reference, also across the wrap") {
   CHECK(PackedVoxelSet::wrapped_offset(5, -3) == 8);
 }
 
+TEST_CASE("retain equals std::set filtering whether it forgets none, a few or most keys") {
+  // Three radii take retain's three paths: the table left as it is, keys erased where they
+  // lie, the table rebuilt. Each must leave exactly the reference's keys.
+  for (const std::int64_t radius : {1000, 56, 20}) {
+    CAPTURE(radius);
+    std::mt19937 rng(11);
+    std::uniform_int_distribution<int> coord(-40, 40);
+    PackedVoxelSet set;
+    std::set<std::tuple<int, int, int>> reference;
+    for (int i = 0; i < 20000; ++i) {
+      const VoxelKey k{coord(rng), coord(rng), coord(rng)};
+      set.insert(k);
+      reference.insert(as_tuple(k));
+    }
+    const std::size_t bytes_before = set.memory_bytes();
+    const VoxelKey centre{3, -2, 1};
+    const auto near = [&](std::int64_t dx, std::int64_t dy, std::int64_t dz) {
+      return dx * dx + dy * dy + dz * dz <= radius * radius;
+    };
+    set.retain(centre, near);
+    std::size_t kept = 0;
+    for (const auto& [x, y, z] : reference) {
+      const bool keep = near(x - centre.x, y - centre.y, z - centre.z);
+      CHECK(set.contains({x, y, z}) == keep);
+      kept += keep ? 1 : 0;
+    }
+    CHECK(set.size() == kept);
+    if (radius == 1000) CHECK(set.memory_bytes() == bytes_before);
+    if (radius == 20) CHECK(set.memory_bytes() < bytes_before);
+    // The set stays usable: forgotten keys insert again, kept ones do not.
+    for (const auto& [x, y, z] : reference)
+      CHECK(set.insert({x, y, z}) == !near(x - centre.x, y - centre.y, z - centre.z));
+    CHECK(set.size() == reference.size());
+  }
+}
+
 TEST_CASE(
     "the coloured map takes the first point of a voxel, frees it on forget, forgets far voxels") {
   dlivo::map::ColoredMapSettings s;
