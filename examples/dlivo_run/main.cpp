@@ -184,8 +184,9 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
     timing[Stage::kRead] = io_timing[Stage::kRead];
     {
       dlivo::pipeline::ScopedStage stage(timing, Stage::kWrite);
-      outputs.write_frame(frame, timing);
+      outputs.write_frame(frame);
     }
+    outputs.write_timing(frame.start_ns, timing);
     if (frame.has_pose) preview.add_pose(frame.pose.p);
     for (const auto& p : frame.new_map_points) preview.add_point(p);
     summary.add_frame(frame, timing);

@@ -1,5 +1,6 @@
 // The files dlivo_run writes, incrementally: each finished frame is on disk before the next
-// one starts, so a crash or Ctrl-C loses at most the frame in progress.
+// one starts, so a crash or Ctrl-C loses at most the frame in progress. The label files of
+// the last scans stay open: late fates revise them in place.
 #pragma once
 
 #include <algorithm>
@@ -42,22 +43,28 @@ class RunOutputs {
 
   const fs::path& dir() const { return dir_; }
 
-  /// Writes one finished frame; `timing` includes the tool's own read and write stages.
-  void write_frame(const dlivo::pipeline::FrameResult& frame,
-                   const dlivo::pipeline::FrameTiming& timing) {
+  /// Writes one finished frame's trajectory, labels and map points.
+  void write_frame(const dlivo::pipeline::FrameResult& frame) {
     for (const dlivo::StampedPose& p : frame.gap_poses) trajectory_.append(p);
     if (frame.has_pose) trajectory_.append(frame.pose);
     apply_late_labels(frame.late_labels);
-    recent_.push_back({frame.scan_id, frame.start_ns, frame.labels});
-    write_labels(recent_.back());
-    while (recent_.size() > window_) recent_.pop_front();
+    recent_.push_back({frame.scan_id, frame.labels,
+                       dlivo::io::RevisableLabelFile(label_path(frame.start_ns), frame.labels)});
+    while (recent_.size() > window_) {
+      recent_.front().file.close();
+      recent_.pop_front();
+    }
     for (const auto& p : frame.new_map_points) map_.append(p.p, p.rgb);
     map_.flush();
-    timing_ << frame.start_ns;
+    ++frames_;
+  }
+
+  /// The frame's row of timing.csv, after write_frame so that its write stage is measured.
+  void write_timing(dlivo::TimeNs start_ns, const dlivo::pipeline::FrameTiming& timing) {
+    timing_ << start_ns;
     for (double ms : timing.ms) timing_ << ',' << ms;
     timing_ << ',' << timing.total() << ',' << resident_mib() << '\n';
     timing_.flush();
-    ++frames_;
   }
 
   /// What the pipeline's finish() decides after the last frame: late labels and the last
@@ -70,6 +77,7 @@ class RunOutputs {
   }
 
   void close() {
+    for (ScanLabels& s : recent_) s.file.close();
     map_.close();
     timing_.close();
   }
@@ -78,15 +86,15 @@ class RunOutputs {
   std::size_t map_points() const { return map_.size(); }
 
  private:
+  /// A scan whose labels may still change: its file stays open and is revised in place.
   struct ScanLabels {
     std::uint64_t scan_id;
-    dlivo::TimeNs start_ns;
     std::vector<std::uint8_t> labels;
+    dlivo::io::RevisableLabelFile file;
   };
 
-  void write_labels(const ScanLabels& scan) {
-    dlivo::io::write_labels(dir_ / "labels" / (std::to_string(scan.start_ns) + ".bin"),
-                            scan.labels);
+  fs::path label_path(dlivo::TimeNs start_ns) const {
+    return dir_ / "labels" / (std::to_string(start_ns) + ".bin");
   }
 
   void apply_late_labels(const std::vector<dlivo::pipeline::LateLabel>& late) {
@@ -99,7 +107,7 @@ class RunOutputs {
         if (std::find(touched.begin(), touched.end(), &s) == touched.end()) touched.push_back(&s);
       }
     }
-    for (ScanLabels* s : touched) write_labels(*s);
+    for (ScanLabels* s : touched) s->file.revise(s->labels);
   }
 
   fs::path dir_;

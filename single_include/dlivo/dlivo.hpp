@@ -7050,8 +7050,10 @@ inline void write_imu_csv(const std::filesystem::path& path,
 // ---- end dlivo/io/csv.hpp ----
 // ---- begin dlivo/io/labels.hpp ----
 // Per-point label files `labels/<stamp>.bin`: one uint8 per point of the scan, in scan order
-// (0 static, 1 dynamic, 2 unknown). Rewrites are atomic because labels of a scan are revised
-// after the delayed re-evaluation while other tools may be reading the folder.
+// (0 static, 1 dynamic, 2 unknown). Labels of a scan are revised after the delayed
+// re-evaluation while other tools may be reading the folder: a file is created atomically, and
+// revised either atomically (write_labels again) or in place at the same size
+// (RevisableLabelFile), so a reader never sees a missing, short or malformed file.
 
 #include <cstdint>
 #include <filesystem>
@@ -7076,17 +7078,56 @@ inline std::vector<std::uint8_t> read_labels(const std::filesystem::path& path) 
   return out;
 }
 
-/// Writes a label file atomically (temporary sibling + rename): a reader never sees half a file.
-inline void write_labels(const std::filesystem::path& path,
-                         const std::vector<std::uint8_t>& labels) {
+namespace detail {
+inline void check_label_values(const std::filesystem::path& path,
+                               const std::vector<std::uint8_t>& labels) {
   for (std::size_t i = 0; i < labels.size(); ++i) {
     DLIVO_ENSURE(labels[i] <= 2, path.string() + ": label " + std::to_string(i) + " has value " +
                                      std::to_string(labels[i]) + ", expected 0, 1 or 2");
   }
+}
+}  // namespace detail
+
+/// Writes a label file atomically (temporary sibling + rename): a reader never sees half a file.
+inline void write_labels(const std::filesystem::path& path,
+                         const std::vector<std::uint8_t>& labels) {
+  detail::check_label_values(path, labels);
   detail::AtomicFile file(path);
   file.write(labels.data(), labels.size());
   file.commit();
 }
+
+/// The label file of a scan whose labels are still being revised: created atomically, then
+/// kept open and overwritten in place. A scan's label count never changes, so a reader sees
+/// each label before or after a revision and the file always whole; a revision costs one
+/// write, where an atomic rewrite creates, fills and renames a new file.
+class RevisableLabelFile {
+ public:
+  RevisableLabelFile(const std::filesystem::path& path, const std::vector<std::uint8_t>& labels)
+      : size_(labels.size()) {
+    write_labels(path, labels);
+    file_.open(path, "r+b");
+  }
+
+  /// Overwrites the file with `labels`, which must hold as many labels as it was created with.
+  void revise(const std::vector<std::uint8_t>& labels) {
+    const std::filesystem::path& path = file_.path();
+    DLIVO_ENSURE(labels.size() == size_, path.string() + ": a revision holds " +
+                                             std::to_string(labels.size()) + " labels, the scan " +
+                                             std::to_string(size_));
+    detail::check_label_values(path, labels);
+    file_.seek(0);
+    file_.write(labels.data(), labels.size());
+    file_.flush();
+  }
+
+  /// Closes the file (reporting a failure); it stays as last revised.
+  void close() { file_.close(); }
+
+ private:
+  std::size_t size_;
+  detail::OutputFile file_;
+};
 
 }  // namespace dlivo::io
 // ---- end dlivo/io/labels.hpp ----
@@ -10758,8 +10799,47 @@ class PackedVoxelSet {
   void prefetch(const VoxelKey& k) const { dlivo::prefetch(slots_.data() + home(pack(k))); }
 
   /// Removes k; backward-shift deletion keeps probe runs unbroken without tombstones.
-  bool erase(const VoxelKey& k) {
-    std::size_t hole = locate(pack(k));
+  bool erase(const VoxelKey& k) { return erase_packed(pack(k)); }
+
+  /// Keeps the keys for which keep(dx, dy, dz) is true, where (dx, dy, dz) is the key's
+  /// offset from `reference` in voxels. A first pass only counts: a sensor that stays within
+  /// the radius forgets nothing, and the table (millions of keys, far beyond the caches) is
+  /// left as it is. A few forgotten keys are erased where they lie; many make the table
+  /// rebuilt at the size the kept keys need.
+  template <typename Keep>
+  void retain(const VoxelKey& reference, Keep&& keep) {
+    const auto kept_key = [&](std::uint64_t key) {
+      return keep(
+          wrapped_offset(static_cast<std::uint32_t>(key >> (2 * kBits)) & kMask, reference.x),
+          wrapped_offset(static_cast<std::uint32_t>(key >> kBits) & kMask, reference.y),
+          wrapped_offset(static_cast<std::uint32_t>(key) & kMask, reference.z));
+    };
+    std::size_t forgotten = 0;
+    for (const std::uint64_t key : slots_)
+      if (key != kEmpty && !kept_key(key)) ++forgotten;
+    if (forgotten == 0) return;
+    if (kEraseInPlaceShare * forgotten <= size_) {
+      std::vector<std::uint64_t> doomed;
+      doomed.reserve(forgotten);
+      for (const std::uint64_t key : slots_)
+        if (key != kEmpty && !kept_key(key)) doomed.push_back(key);
+      for (const std::uint64_t key : doomed) erase_packed(key);
+      return;
+    }
+    rebuild_keeping(kept_key);
+  }
+
+  std::size_t size() const { return size_; }
+  std::size_t memory_bytes() const { return slots_.capacity() * sizeof(std::uint64_t); }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  ///< never a packed key (63 bits)
+  /// retain() erases keys one by one while they are at most 1/8 of the set: each erase is a
+  /// cache miss and a short shift, a rebuild re-places every kept key.
+  static constexpr std::size_t kEraseInPlaceShare = 8;
+
+  bool erase_packed(std::uint64_t key) {
+    std::size_t hole = locate(key);
     if (slots_[hole] == kEmpty) return false;
     const std::size_t mask = slots_.size() - 1;
     for (std::size_t j = (hole + 1) & mask; slots_[j] != kEmpty; j = (j + 1) & mask) {
@@ -10776,34 +10856,19 @@ class PackedVoxelSet {
     return true;
   }
 
-  /// Keeps the keys for which keep(dx, dy, dz) is true, where (dx, dy, dz) is the key's
-  /// offset from `reference` in voxels; rebuilt at the size the kept keys need.
-  template <typename Keep>
-  void retain(const VoxelKey& reference, Keep&& keep) {
+  template <typename KeptKey>
+  void rebuild_keeping(KeptKey&& kept_key) {
     std::vector<std::uint64_t> old;
     old.swap(slots_);
     std::size_t kept = 0;
-    for (std::uint64_t& key : old) {
-      if (key == kEmpty) continue;
-      const auto x = static_cast<std::uint32_t>(key >> (2 * kBits)) & kMask;
-      const auto y = static_cast<std::uint32_t>(key >> kBits) & kMask;
-      const auto z = static_cast<std::uint32_t>(key) & kMask;
-      if (keep(wrapped_offset(x, reference.x), wrapped_offset(y, reference.y),
-               wrapped_offset(z, reference.z)))
-        old[kept++] = key;  // compacted in place: kept <= the slot being read
-    }
+    for (const std::uint64_t key : old)
+      if (key != kEmpty && kept_key(key)) old[kept++] = key;  // in place: kept <= slot read
     std::size_t capacity = 16;
     while (10 * kept > 7 * capacity) capacity *= 2;
     slots_.assign(capacity, kEmpty);
     size_ = 0;
     for (std::size_t i = 0; i < kept; ++i) place(old[i]);
   }
-
-  std::size_t size() const { return size_; }
-  std::size_t memory_bytes() const { return slots_.capacity() * sizeof(std::uint64_t); }
-
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  ///< never a packed key (63 bits)
 
   std::size_t home(std::uint64_t key) const {
     // A multiply-xorshift mix: neighbouring voxels land far apart.

@@ -1,4 +1,4 @@
-// Label files: round trip, atomic rewrite, real ground truth, bad values.
+// Label files: round trip, atomic rewrite, revision in place, real ground truth, bad values.
 #include <doctest/doctest.h>
 
 #include <dlivo/io/labels.hpp>
@@ -25,6 +25,32 @@ TEST_CASE("labels round-trip and rewrites leave no temporary file") {
   CHECK(files == 1);
   dlivo::io::write_labels(dir / "empty.bin", {});
   CHECK(dlivo::io::read_labels(dir / "empty.bin").empty());
+}
+
+TEST_CASE("a revisable label file is whole after creation and after each revision") {
+  TempDir dir("labels_revise");
+  const auto path = dir / "7.bin";
+  std::vector<std::uint8_t> labels(5000, 2);
+  dlivo::io::RevisableLabelFile file(path, labels);
+  CHECK(dlivo::io::read_labels(path) == labels);  // readable at once, before any revision
+  for (int round = 0; round < 3; ++round) {
+    for (std::size_t i = static_cast<std::size_t>(round); i < labels.size(); i += 3)
+      labels[i] = static_cast<std::uint8_t>(round % 2);
+    file.revise(labels);
+    CHECK(dlivo::io::read_labels(path) == labels);  // seen while the file is still open
+  }
+  expect_error([&] { file.revise(std::vector<std::uint8_t>(4999, 0)); },
+               {"7.bin", "4999 labels", "5000"});
+  expect_error([&] { file.revise(std::vector<std::uint8_t>(5000, 9)); }, {"7.bin", "value 9"});
+  CHECK(dlivo::io::read_labels(path) == labels);  // a rejected revision writes nothing
+  file.close();
+  CHECK(dlivo::io::read_labels(path) == labels);
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    (void)e;
+    ++files;
+  }
+  CHECK(files == 1);
 }
 
 TEST_CASE("the simulator's ground-truth labels read, one per scan point") {
