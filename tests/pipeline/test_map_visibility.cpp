@@ -9,6 +9,7 @@
 #include <dlivo/sim/point_union.hpp>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace {
@@ -180,4 +181,23 @@ TEST_CASE("a dynamic point that later scans see again in place is relabelled sta
   // Labels only: the maps are the same.
   CHECK(with.map_points == without.map_points);
   CHECK(with.seen_through == without.seen_through);
+}
+
+TEST_CASE("a seen-again rule that needs no sighting is refused, not quietly raised to one") {
+  dlivo::sim::SequenceSpec spec;
+  spec.scene = "office";
+  spec.motion = "fixed";
+  spec.seconds = 1.0;
+  spec.camera = false;
+  dlivo::sim::Generator gen(spec);
+  auto settings = dlivo::pipeline::default_settings_for(gen.calibration());
+  settings.seen_again.min_seen = 0;
+  try {
+    dlivo::pipeline::Pipeline<> pipeline(gen.calibration(), settings);
+    FAIL("a pipeline with seen_again.min_seen = 0 was built");
+  } catch (const dlivo::Error& e) {
+    CHECK(std::string(e.what()).find("seen_again.min_seen") != std::string::npos);
+  }
+  settings.seen_again.min_seen = 1;
+  CHECK_NOTHROW(dlivo::pipeline::Pipeline<>(gen.calibration(), settings));
 }

@@ -159,6 +159,10 @@ class StClassifier {
     return bins * knn_.max_per_bin < knn_.k;
   }
 
+  /// The neighbours of the last evaluate() (sorted by distance).
+  const search::TimedNeighbor* neighbours() const { return nb_; }
+
+ private:
   /// Whether the n neighbours found (sorted by distance) read stable on their own: those
   /// within the near threshold (neighbourhood.max_distance, whatever the range), at least
   /// kMinFit of them, satisfy every other validity rule with K taken as their number, and
@@ -189,10 +193,6 @@ class StClassifier {
                .reading == StReading::kStable;
   }
 
-  /// The neighbours of the last evaluate() (sorted by distance).
-  const search::TimedNeighbor* neighbours() const { return nb_; }
-
- private:
   DetectorSettings settings_;
   search::TimedKnnParams knn_;
   search::TimedKnnSearch search_;

@@ -202,8 +202,9 @@ class Pipeline {
   /// The visibility filter's cells, margins and wait; only points seen again in place
   /// min_seen times (and never seen through) are confirmed.
   static map::VisibilityFilterSettings seen_again_settings(const Settings& s) {
+    DLIVO_ENSURE(s.seen_again.min_seen >= 1, "pipeline: seen_again.min_seen must be at least 1");
     map::VisibilityFilterSettings v = s.visibility;
-    v.early_accept = std::max(1, s.seen_again.min_seen);
+    v.early_accept = s.seen_again.min_seen;
     v.keep_unseen = false;
     return v;
   }

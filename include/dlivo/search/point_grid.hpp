@@ -39,14 +39,8 @@ class PointGrid {
       const Eigen::Vector3f& p = points[i];
       const VoxelKey key = voxel_of(p.x(), p.y(), p.z(), inv_);
       if (last_cell < 0 || key != last) {
-        const auto next_id = static_cast<std::int32_t>(cell_keys_.size());
-        const auto [id, inserted] = index_.try_emplace(key, next_id);
-        if (inserted) {
-          cell_keys_.push_back(key);
-          counts_.push_back(0);
-        }
         last = key;
-        last_cell = *id;
+        last_cell = cell_for(key);
       }
       cell_of_[i] = last_cell;
       ++counts_[static_cast<std::size_t>(last_cell)];
@@ -72,15 +66,9 @@ class PointGrid {
     parent_of_.resize(fine.num_cells());
     for (std::size_t c = 0; c < fine.num_cells(); ++c) {
       const VoxelKey& k = fine.cell_keys_[c];
-      const VoxelKey key{half_down(k.x), half_down(k.y), half_down(k.z)};
-      const auto [id, inserted] =
-          index_.try_emplace(key, static_cast<std::int32_t>(cell_keys_.size()));
-      if (inserted) {
-        cell_keys_.push_back(key);
-        counts_.push_back(0);
-      }
-      parent_of_[c] = *id;
-      counts_[static_cast<std::size_t>(*id)] += static_cast<std::uint32_t>(fine.cell_size_of(c));
+      const std::int32_t id = cell_for({half_down(k.x), half_down(k.y), half_down(k.z)});
+      parent_of_[c] = id;
+      counts_[static_cast<std::size_t>(id)] += static_cast<std::uint32_t>(fine.cell_size_of(c));
     }
     cell_of_.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) {
@@ -149,6 +137,17 @@ class PointGrid {
 
  private:
   static std::int32_t half_down(std::int32_t k) { return k < 0 ? (k - 1) / 2 : k / 2; }
+
+  /// The cell of `key`, opened (next id, no members yet) when it is new.
+  std::int32_t cell_for(const VoxelKey& key) {
+    const auto [id, inserted] =
+        index_.try_emplace(key, static_cast<std::int32_t>(cell_keys_.size()));
+    if (inserted) {
+      cell_keys_.push_back(key);
+      counts_.push_back(0);
+    }
+    return *id;
+  }
 
   /// Prefix sums of counts_, then scatter: members of a cell keep their input order.
   void scatter_members() {
