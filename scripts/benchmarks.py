@@ -37,6 +37,7 @@ BASELINES = {
                         ("BM_Eigen4_Jacobi", "BM_Eigen4_EigenGeneric")],
     "bench_voxel_map": [("BM_KnnPlaneFit/5", "BM_Knn/5"), ("BM_KnnPlaneFit/10", "BM_Knn/10")],
     "bench_dynamic": [("BM_Dynamic_Office_NoTD*", "BM_Dynamic_Office/iterations:40")],
+    "bench_io": [("BM_PngDecode", "BM_PngDecode_Libpng")],
 }
 # The paper's per-frame means (Computational Time Analysis), to read next to a counter [ms].
 PAPER_MS = {
@@ -58,6 +59,9 @@ WHAT = {
                  "counters are per-frame medians of thread CPU time [ms]; the wall-time column "
                  "is the bench's manual time (the sum of those CPU times over the sequence), the "
                  "CPU-time column also counts generating the sequence.",
+    "bench_io": "Decoding one 640 x 480 RGB camera PNG (the generator's office frames, "
+                "encoded as its sequence writer does): `decode_png`, which takes the fast path "
+                "(libdeflate and our unfilter) when built with libdeflate, against libpng alone.",
     "bench_manifold": "SO(3) operations, one IESKF update (4 iterations) against the number of "
                       "residuals, IMU propagation of one 0.1 s scan.",
     "bench_vio": "VIO building blocks at 640 x 480 and the whole VIO stage of one camera frame. "

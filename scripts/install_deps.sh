@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libnanoflann-dev                           # the core
   doctest-dev libbenchmark-dev                             # tests and benchmarks
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev          # the tools
-  libpng-dev libjpeg-dev                                   # images
+  libpng-dev libjpeg-dev libdeflate-dev                    # images
   libbz2-dev libroslz4-dev python3-rosbag                  # ROS1 bags without ROS (tests write
                                                            # bags with Debian's python3-rosbag)
   clang libclang-rt-14-dev                                 # libFuzzer targets (tests/fuzz)

@@ -227,6 +227,27 @@ TEST_CASE("PNG: dimensions the file cannot encode fail before the image is alloc
   CHECK(back.data == black.data);
 }
 
+TEST_CASE("PNG: a chunk longer than the file fails before libpng allocates it") {
+  // Found by the fuzzer: 115 bytes whose iTXt chunk declares 1.2 GB, which libpng allocated
+  // before reading it.
+  TempDir dir("fz_png_chunk");
+  const std::string png(
+      "\x89\x50\x4e\x47\x0d\x0a\x1a\x0a\x00\x00\x00\x0d\x49\x48\x44\x52\x00\x00\x00\x10\x00\x00\x00"
+      "\x0c"
+      "\x08\x00\x00\x00\x00\x4e\x8c\x62\x5d\x49\x00\x00\x46\x69\x54\x58\x74\x49\x44\x41\xff\xd8\xff"
+      "\xe0"
+      "\x00\xb0\xc2\x31\x8b\x00\x00\x00\x00\x00\x00\x43\x0a\x0d\x09\x20\x0b\x20\x20\x20\x0a\x20\x20"
+      "\x20"
+      "\x20\x00\x00\x00\x00\x00\x00\x00\x10\x00\x00\x00\x00\x0c\x20\x0b\x15\x13\x12\x12\x13\x00\x00"
+      "\x01"
+      "\x02\x12\xff\xda\x91\x08\x00\x00\x00\x00\x4e\x8c\x62\x5d\x00\x00\x00\x0c\x11",
+      115);
+  write_bytes(dir / "long_chunk.png", png);
+  expect_error([&] { dlivo::io::read_image(dir / "long_chunk.png"); },
+               {"long_chunk.png", "byte 33", "PNG chunk 'iTXt' declares 1224736838 bytes",
+                "truncated or corrupt"});
+}
+
 TEST_CASE("JPEG: dimensions the file cannot encode fail before libjpeg allocates") {
   // Before the fix: a 553-byte progressive JPEG patched to 60000x60000 took 173 s and 10 GB
   // inside jpeg_start_decompress before our size check; a baseline one 5 s and 250 MB.

@@ -1,4 +1,6 @@
 // PNG images through libpng's simplified API: decode to 8-bit gray or RGB, encode gray/RGB.
+// Built with DLIVO_WITH_LIBDEFLATE (CMake defines it when libdeflate is found), decoding takes
+// a fast path for the common files first (detail/png_fast.hpp), with the same result.
 #pragma once
 
 #include <png.h>
@@ -13,6 +15,9 @@
 #include <dlivo/core/types.hpp>
 #include <dlivo/io/detail/output_file.hpp>
 #include <dlivo/io/detail/text.hpp>
+#if defined(DLIVO_WITH_LIBDEFLATE)
+#include <dlivo/io/detail/png_fast.hpp>
+#endif
 
 namespace dlivo::io {
 
@@ -37,12 +42,32 @@ struct PngImageGuard {
   PngImageGuard(const PngImageGuard&) = delete;
   PngImageGuard& operator=(const PngImageGuard&) = delete;
 };
+
+/// Refuses a chunk that declares more bytes than the file holds, before libpng sees it:
+/// libpng allocates an ancillary chunk's declared length before reading it (1.2 GB for a
+/// damaged length, found by tests/fuzz), while the simplified API gives no way to cap it.
+inline void check_png_chunk_lengths(const std::uint8_t* data, std::size_t size,
+                                    const std::string& source) {
+  for (std::size_t p = 8; p + 8 <= size;) {
+    const std::size_t len = (std::size_t{data[p]} << 24) | (std::size_t{data[p + 1]} << 16) |
+                            (std::size_t{data[p + 2]} << 8) | std::size_t{data[p + 3]};
+    std::string type(reinterpret_cast<const char*>(data + p + 4), 4);
+    for (char& c : type)
+      if (c < 0x20 || c > 0x7e) c = '?';
+    DLIVO_ENSURE(len + 12 <= size - p, source + ": byte " + std::to_string(p) + ": PNG chunk '" +
+                                           type + "' declares " + std::to_string(len) +
+                                           " bytes, the file holds " + std::to_string(size - p) +
+                                           " from there (truncated or corrupt)");
+    if (type == "IEND") return;
+    p += 12 + len;
+  }
+}
 }  // namespace detail
 
-/// Decodes PNG bytes. Colour images (palette, RGB, RGBA) become 3-channel RGB, gray ones
-/// 1-channel; 16-bit samples are reduced to 8 bits and alpha is composited on black.
-/// `source` names the data in error messages (usually the file path).
-inline Image decode_png(const std::uint8_t* data, std::size_t size, const std::string& source) {
+/// decode_png through libpng alone (the reference of the fast path).
+inline Image decode_png_with_libpng(const std::uint8_t* data, std::size_t size,
+                                    const std::string& source) {
+  detail::check_png_chunk_lengths(data, size, source);
   detail::PngImageGuard g;
   DLIVO_ENSURE(png_image_begin_read_from_memory(&g.image, data, size) != 0,
                source + ": byte 0: not a readable PNG: " + g.image.message);
@@ -64,6 +89,17 @@ inline Image decode_png(const std::uint8_t* data, std::size_t size, const std::s
   DLIVO_ENSURE(png_image_finish_read(&g.image, nullptr, img.data.data(), 0, nullptr) != 0,
                source + ": corrupt PNG data: " + g.image.message);
   return img;
+}
+
+/// Decodes PNG bytes. Colour images (palette, RGB, RGBA) become 3-channel RGB, gray ones
+/// 1-channel; 16-bit samples are reduced to 8 bits and alpha is composited on black.
+/// `source` names the data in error messages (usually the file path).
+inline Image decode_png(const std::uint8_t* data, std::size_t size, const std::string& source) {
+#if defined(DLIVO_WITH_LIBDEFLATE)
+  Image fast;
+  if (detail::decode_png_fast(data, size, kMaxImageBytes, kPngMaxExpansion, fast)) return fast;
+#endif
+  return decode_png_with_libpng(data, size, source);
 }
 
 inline Image read_png(const std::filesystem::path& path) {
