@@ -3629,6 +3629,9 @@ class DynamicDetector {
     sorter_.items().reserve(n);
     members_.reserve(n);
     released_.reserve(s.queue.max_members + n);
+    // The queue holds at most its slack of entries (delayed_queue.hpp).
+    queued_.reserve(2 * s.queue.max_entries + 1);
+    decisions_.reserve(2 * s.queue.max_entries + 1);
     scc_.reserve(n);
     static_voxels_.reserve(n);
     for (int l = 0; l <= kMaxCoarseLevels; ++l) stable_[l].reserve(n >> (2 * l + 2));
@@ -3763,24 +3766,42 @@ class DynamicDetector {
                                 t - occupied_for_);
   }
 
-  // 2. Delayed points are read again against the map that now holds this scan.
+  // 2. Delayed points are read again against the map that now holds this scan. They are
+  // read in Morton order of their places, as the scan's queries are (see spatial_order()),
+  // and the decisions then applied in queue order, so the order of the releases, and
+  // everything downstream of it, stays that of the queue.
   void reevaluate_queue() {
-    const auto bin = static_cast<float>(settings_.neighbourhood.bin_width);
-    queue_.process(
-        [&](const PendingEntry& e) {
-          const float t = map_.local_time(e.t);
-          const bool structure = on_structure(e.q, t);
-          // Where a mover was confirmed since this point was taken, off structure, the point
-          // belongs to it whatever its late normal says: once the mover has left, its old
-          // surface has no temporal neighbours left to read.
-          if (!structure && memory_.confirmed_since(e.q, t - bin)) return Decision::kDynamic;
-          const PointEvaluation ev =
-              classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, queue_.last_try(e));
-          if (ev.state == PointState::kUnknown) return Decision::kRetry;
-          if (ev.state == PointState::kStable || structure) return Decision::kStatic;
-          return Decision::kDynamic;
+    queued_.clear();
+    queue_.for_each([&](const PendingEntry& e, const PendingMember*) { queued_.push_back(&e); });
+    const float inv = map_.grid().inv_voxel_size();
+    search::detail::morton_sort(
+        queued_.size(),
+        [&](std::size_t i) {
+          const Eigen::Vector3f& q = queued_[i]->q;
+          return search::voxel_of(q.x(), q.y(), q.z(), inv);
         },
-        released_);
+        sorter_, "DynamicDetector queue");
+    decisions_.resize(queued_.size());
+    for (const auto& item : sorter_.items())
+      decisions_[item.payload] = decide(*queued_[item.payload]);
+    std::size_t next = 0;
+    queue_.process([&](const PendingEntry&) { return decisions_[next++]; }, released_);
+  }
+
+  /// The fate of a queued entry at this frame.
+  Decision decide(const PendingEntry& e) {
+    const auto bin = static_cast<float>(settings_.neighbourhood.bin_width);
+    const float t = map_.local_time(e.t);
+    const bool structure = on_structure(e.q, t);
+    // Where a mover was confirmed since this point was taken, off structure, the point
+    // belongs to it whatever its late normal says: once the mover has left, its old surface
+    // has no temporal neighbours left to read.
+    if (!structure && memory_.confirmed_since(e.q, t - bin)) return Decision::kDynamic;
+    const PointEvaluation ev =
+        classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, queue_.last_try(e));
+    if (ev.state == PointState::kUnknown) return Decision::kRetry;
+    if (ev.state == PointState::kStable || structure) return Decision::kStatic;
+    return Decision::kDynamic;
   }
 
   // 3. S-T normals: one query per query voxel (coarse-to-fine), states per query cell.
@@ -4090,6 +4111,8 @@ class DynamicDetector {
   search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;
+  std::vector<const PendingEntry*> queued_;  ///< the queue's entries, for the Morton order
+  std::vector<Decision> decisions_;
   FrameStats stats_;
   std::uint64_t current_id_ = 0;
   bool has_current_ = false;
