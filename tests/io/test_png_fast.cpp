@@ -44,11 +44,10 @@ int channels_of(int color) {
 
 /// Rows of noise over a ramp: smooth enough that every filter type wins some rows, noisy
 /// enough that all byte values and Paeth's three picks occur.
-std::vector<std::uint8_t> content(int w, int h, int samples_per_row_pixel, int bytes_per_sample,
+std::vector<std::uint8_t> content(int w, int h, int channels, int bytes_per_sample,
                                   std::uint64_t seed) {
   dlivo::sim::Rng rng(seed);
-  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * samples_per_row_pixel *
-                                bytes_per_sample);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * channels * bytes_per_sample);
   for (std::size_t i = 0; i < out.size(); ++i) {
     const auto ramp = static_cast<int>((i * 7) / static_cast<std::size_t>(w + 1));
     const int noise = rng.uniform() < 0.3 ? static_cast<int>(rng.uniform() * 256.0) : 0;

@@ -1,9 +1,10 @@
 // The fast path of PNG decoding: the files cameras and recorders write (8-bit gray or RGB,
 // not interlaced, no colour-space chunk that asks for a conversion) are inflated by
-// libdeflate and unfiltered here, in about half of libpng's time (most of it is zlib's
-// inflate). Anything else, and any file this path finds a fault in, goes to libpng, which
-// decides it and words its errors: this path only ever returns the pixels libpng returns
-// (tests/io/test_image.cpp compares the two on every filter type and layout).
+// libdeflate and unfiltered here, in about 40 % of libpng's time (bench/bench_io.cpp; most of
+// libpng's is zlib's inflate). Anything else, and any file this path finds a fault in, goes
+// to libpng, which decides it and words its errors: this path only ever returns the pixels
+// libpng returns (tests/io/test_png_fast.cpp compares the two on every filter type and
+// layout, tests/fuzz/fuzz_image.cpp on fuzzed files).
 #pragma once
 
 #include <libdeflate.h>
