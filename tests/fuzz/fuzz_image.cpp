@@ -30,7 +30,7 @@ void check_fast_path(const std::uint8_t* data, std::size_t size) {
 std::vector<std::uint8_t> with_fixed_crcs(const std::uint8_t* data, std::size_t size) {
   std::vector<std::uint8_t> out(data, data + size);
   for (std::size_t p = 8; p + 12 <= size;) {
-    const std::uint32_t len = dlivo::io::detail::png_be32(data + p);
+    const std::uint32_t len = dlivo::io::detail::read_be32(data + p);
     if (len > size - p - 12) break;
     const std::uint32_t crc = libdeflate_crc32(0, data + p + 4, len + 4);
     for (int b = 0; b < 4; ++b)

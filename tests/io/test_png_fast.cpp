@@ -125,7 +125,7 @@ void check_same(const dlivo::Image& a, const dlivo::Image& b) {
 std::size_t chunk_at(const std::vector<std::uint8_t>& png, const char* type) {
   for (std::size_t p = 8; p + 12 <= png.size();) {
     if (std::equal(type, type + 4, png.begin() + static_cast<std::ptrdiff_t>(p + 4))) return p;
-    p += 12 + dlivo::io::detail::png_be32(png.data() + p);
+    p += 12 + dlivo::io::detail::read_be32(png.data() + p);
   }
   FAIL("no chunk " << type);
   return 0;
@@ -270,7 +270,7 @@ TEST_CASE("PNG fast path: a fault sends the file to libpng, whose error names th
   CHECK_FALSE(fast(no_end, got));
   // A file whose zlib stream is damaged but whose CRCs were recomputed.
   auto damaged = good;
-  const std::uint32_t len = dlivo::io::detail::png_be32(damaged.data() + idat);
+  const std::uint32_t len = dlivo::io::detail::read_be32(damaged.data() + idat);
   for (std::size_t i = 0; i < 40; ++i) damaged[idat + 8 + 2 + i] = 0xFF;
   const std::uint32_t crc = libdeflate_crc32(0, damaged.data() + idat + 4, len + 4);
   for (int b = 0; b < 4; ++b)
@@ -286,6 +286,14 @@ TEST_CASE("PNG fast path: a fault sends the file to libpng, whose error names th
   REQUIRE(fast(ok, got));
   check_same(got, dlivo::io::decode_png_with_libpng(ok.data(), ok.size(), "ref"));
   CHECK_FALSE(fast(handmade_png(4, 2, ok_rows, 2), got));
+  // A complete stream in the first IDAT, then another chunk and an empty IDAT: only the
+  // rule that IDATs are consecutive sends this one to libpng.
+  std::vector<std::uint8_t> late_idat(
+      ok.begin(), ok.begin() + static_cast<std::ptrdiff_t>(chunk_at(ok, "IEND")));
+  append_chunk(late_idat, "tEXt", {'a', 0, 'b'});
+  append_chunk(late_idat, "IDAT", {});
+  append_chunk(late_idat, "IEND", {});
+  CHECK_FALSE(fast(late_idat, got));
 }
 
 #endif  // DLIVO_WITH_LIBDEFLATE

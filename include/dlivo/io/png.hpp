@@ -13,6 +13,7 @@
 
 #include <dlivo/core/ensure.hpp>
 #include <dlivo/core/types.hpp>
+#include <dlivo/io/detail/big_endian.hpp>
 #include <dlivo/io/detail/output_file.hpp>
 #include <dlivo/io/detail/text.hpp>
 #if defined(DLIVO_WITH_LIBDEFLATE)
@@ -49,8 +50,7 @@ struct PngImageGuard {
 inline void check_png_chunk_lengths(const std::uint8_t* data, std::size_t size,
                                     const std::string& source) {
   for (std::size_t p = 8; p + 8 <= size;) {
-    const std::size_t len = (std::size_t{data[p]} << 24) | (std::size_t{data[p + 1]} << 16) |
-                            (std::size_t{data[p + 2]} << 8) | std::size_t{data[p + 3]};
+    const std::size_t len = detail::read_be32(data + p);
     std::string type(reinterpret_cast<const char*>(data + p + 4), 4);
     for (char& c : type)
       if (c < 0x20 || c > 0x7e) c = '?';

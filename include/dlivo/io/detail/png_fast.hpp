@@ -18,16 +18,12 @@
 #include <vector>
 
 #include <dlivo/core/types.hpp>
+#include <dlivo/io/detail/big_endian.hpp>
 
 namespace dlivo::io::detail {
 
 /// Largest width and height libpng accepts by default (its user limits).
 inline constexpr std::uint32_t kPngFastMaxSide = 1000000;
-
-inline std::uint32_t png_be32(const std::uint8_t* p) {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
-         std::uint32_t{p[3]};
-}
 
 /// Chunks the fast path may skip: they do not change the decoded pixels. sRGB is the colour
 /// space libpng's output is in anyway; gAMA, cHRM, iCCP (a conversion), tRNS (alpha), PLTE
@@ -107,9 +103,9 @@ inline bool decode_png_fast(const std::uint8_t* data, std::size_t size, std::siz
   static const std::uint8_t kMagic[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   if (size < 8 + 25 || std::memcmp(data, kMagic, 8) != 0) return false;
   const std::uint8_t* ihdr = data + 8;
-  if (png_be32(ihdr) != 13 || std::memcmp(ihdr + 4, "IHDR", 4) != 0) return false;
-  if (libdeflate_crc32(0, ihdr + 4, 17) != png_be32(ihdr + 21)) return false;
-  const std::uint32_t width = png_be32(ihdr + 8), height = png_be32(ihdr + 12);
+  if (read_be32(ihdr) != 13 || std::memcmp(ihdr + 4, "IHDR", 4) != 0) return false;
+  if (libdeflate_crc32(0, ihdr + 4, 17) != read_be32(ihdr + 21)) return false;
+  const std::uint32_t width = read_be32(ihdr + 8), height = read_be32(ihdr + 12);
   const std::uint8_t depth = ihdr[16], color = ihdr[17];
   const bool layout_ok = ihdr[18] == 0 && ihdr[19] == 0 && ihdr[20] == 0;  // deflate, adaptive,
                                                                            // not interlaced
@@ -128,10 +124,10 @@ inline bool decode_png_fast(const std::uint8_t* data, std::size_t size, std::siz
   bool idat_done = false, seen_end = false;
   std::size_t p = 8 + 25;
   while (p + 12 <= size) {
-    const std::uint32_t len = png_be32(data + p);
+    const std::uint32_t len = read_be32(data + p);
     const std::uint8_t* type = data + p + 4;
     if (len > size - p - 12) return false;
-    if (libdeflate_crc32(0, type, len + 4) != png_be32(type + 4 + len)) return false;
+    if (libdeflate_crc32(0, type, len + 4) != read_be32(type + 4 + len)) return false;
     if (std::memcmp(type, "IDAT", 4) == 0) {
       if (idat_done) return false;
       if (idat_chunks++ == 0) first_idat = type + 4;
@@ -154,7 +150,7 @@ inline bool decode_png_fast(const std::uint8_t* data, std::size_t size, std::siz
     joined.reset(new std::uint8_t[idat_bytes]);
     std::size_t at = 0;
     for (std::size_t q = static_cast<std::size_t>(first_idat - 8 - data);;) {
-      const std::uint32_t len = png_be32(data + q);
+      const std::uint32_t len = read_be32(data + q);
       if (std::memcmp(data + q + 4, "IDAT", 4) != 0) break;
       std::memcpy(joined.get() + at, data + q + 8, len);
       at += len;
