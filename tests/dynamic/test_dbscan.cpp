@@ -84,6 +84,64 @@ TEST_CASE("grid DBSCAN equals brute-force DBSCAN on random clustered data") {
   }
 }
 
+TEST_CASE("grid DBSCAN equals brute force on dense blobs, lattices at exactly eps, far from 0") {
+  std::mt19937 rng(5);
+  PointDbscan dbscan;
+  std::vector<std::int32_t> labels;
+  auto check = [&](const std::vector<Eigen::Vector3f>& p, float eps, int min_points) {
+    DbscanSettings s;
+    s.eps = eps;
+    s.min_points = min_points;
+    dbscan.run(p.data(), p.size(), s, labels);
+    REQUIRE(labels == brute_force_dbscan(p, eps, min_points));
+  };
+  // Dense blobs: most cells hold enough points to be all core without a search, and the
+  // sparse fringe has border points between two blobs.
+  std::normal_distribution<float> g(0.0f, 0.06f);
+  std::uniform_real_distribution<float> u(-0.6f, 0.6f);
+  for (int trial = 0; trial < 4; ++trial) {
+    std::vector<Eigen::Vector3f> p;
+    const Eigen::Vector3f offset =
+        trial < 2 ? Eigen::Vector3f::Zero() : Eigen::Vector3f(812.3f, -455.1f, 20.7f);
+    for (const float cx : {0.0f, 0.45f})
+      for (int i = 0; i < 900; ++i)
+        p.push_back(offset + Eigen::Vector3f(cx + g(rng), g(rng), g(rng)));
+    for (int i = 0; i < 200; ++i) p.push_back(offset + Eigen::Vector3f(u(rng), u(rng), u(rng)));
+    std::shuffle(p.begin(), p.end(), rng);
+    for (const int min_points : {2, 5, 30, 120}) check(p, 0.2f, min_points);
+    check(p, 0.05f, 4);
+  }
+  // Lattices with spacing eps: every neighbour lies at exactly eps (a float tie that both
+  // sides must decide alike); a missing lattice site splits the line.
+  for (const float eps : {0.25f, 0.2f, 0.1f}) {
+    std::vector<Eigen::Vector3f> p;
+    for (int z = 0; z < 3; ++z)
+      for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 6; ++x)
+          if (!(x == 3 && y == 0))
+            p.emplace_back(eps * static_cast<float>(x), eps * static_cast<float>(y),
+                           eps * static_cast<float>(z));
+    for (int x = 0; x < 9; ++x) p.emplace_back(eps * static_cast<float>(x), -3.0f, 0.0f);
+    p.emplace_back(eps * 4.0f, -3.0f, 0.0f);  // a duplicate
+    for (const int min_points : {1, 2, 3, 4, 7}) check(p, eps, min_points);
+  }
+}
+
+TEST_CASE("dbscan() over a brute-force neighbour search equals the reference") {
+  std::mt19937 rng(3);
+  const auto p = clustered(rng, 4, 60, 40);
+  dlivo::dynamic::DbscanScratch scratch;
+  std::vector<std::int32_t> labels;
+  for (const float eps : {0.1f, 0.3f}) {
+    auto brute_search = [&](std::uint32_t i, auto&& f) {
+      for (std::uint32_t j = 0; j < p.size(); ++j)
+        if ((p[i] - p[j]).squaredNorm() <= eps * eps) f(j);
+    };
+    dlivo::dynamic::dbscan(p.size(), brute_search, 4, labels, scratch);
+    CHECK(labels == brute_force_dbscan(p, eps, 4));
+  }
+}
+
 TEST_CASE("DBSCAN edge cases: empty input, all noise, one cluster") {
   PointDbscan dbscan;
   std::vector<std::int32_t> labels;

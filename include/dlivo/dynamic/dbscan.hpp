@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
@@ -84,45 +85,183 @@ std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min
   return clusters;
 }
 
-/// DBSCAN over 3D points with a PointGrid (cell = eps) as the neighbourhood search. Inside a
-/// dense cluster most points have no neighbour left to label; each grid cell counts its points
-/// not yet in a cluster, and a point whose surrounding cells count none is not searched.
+/// DBSCAN over 3D points, cell by cell (after Gunawan's grid DBSCAN): in cells of edge just
+/// over eps / 2 any two points of one cell are within eps, so a cell of at least min_points
+/// points is all core points without a search, and core points of one cell share a cluster.
+/// Clusters are then the connected components of the cells holding core points (two cells
+/// connect when some pair of their core points is within eps), numbered by their lowest core
+/// point, and a border point joins the lowest-numbered cluster with a core point within eps:
+/// exactly the labels of dbscan() in its canonical order (tests/dynamic/test_dbscan.cpp
+/// checks them against a brute-force DBSCAN). Exact while coordinates stay below about
+/// 10^5 eps, where float rounding of the cell keys stays far below the cells' slack.
 class PointDbscan {
  public:
+  /// Cell edge [eps]: 1 % over eps / 2, so the cell diagonal stays at 0.875 eps and a
+  /// neighbour within eps stays within two cells on each axis despite rounding.
+  static constexpr float kCellEdge = 0.505f;
+  static_assert(3.0f * kCellEdge * kCellEdge < 1.0f,
+                "PointDbscan: any two points of one cell must lie within eps");
+  static_assert(2.0f * kCellEdge > 1.0f,
+                "PointDbscan: a neighbour within eps must lie within two cells on each axis");
+
   std::int32_t run(const Eigen::Vector3f* points, std::size_t n, const DbscanSettings& s,
                    std::vector<std::int32_t>& labels) {
     DLIVO_ENSURE(s.eps > 0.0, "dbscan: eps must be positive");
-    const auto eps = static_cast<float>(s.eps);
-    grid_.build(points, n, eps);
-    open_.resize(grid_.num_cells());
-    for (std::size_t c = 0; c < open_.size(); ++c)
-      open_[c] = static_cast<std::uint32_t>(grid_.cell_size_of(c));
-    Hooks hooks{*this, points, eps};
-    return dbscan(
-        n,
-        [&](std::uint32_t i, auto&& f) {
-          grid_.for_each_in_radius(points[i], eps, [&](std::uint32_t j, float) { f(j); });
-        },
-        s.min_points, labels, scratch_, hooks);
+    DLIVO_ENSURE(s.min_points >= 1, "dbscan: min_points must be at least 1");
+    labels.assign(n, kDbscanNoise);
+    if (n == 0) return 0;
+    points_ = points;
+    eps2_ = static_cast<float>(s.eps) * static_cast<float>(s.eps);
+    grid_.build(points, n, kCellEdge * static_cast<float>(s.eps));
+    list_neighbour_cells();
+    find_core_points(n, static_cast<std::size_t>(s.min_points));
+    connect_core_cells();
+    const std::int32_t clusters = number_clusters(labels);
+    label_border_points(labels);
+    return clusters;
   }
 
  private:
-  struct Hooks {
-    PointDbscan& self;
-    const Eigen::Vector3f* points;
-    float eps;
-    void closed(std::uint32_t j) const {
-      --self.open_[static_cast<std::size_t>(self.grid_.cell_of(j))];
+  using CellRange = std::pair<const std::int32_t*, const std::int32_t*>;
+  CellRange neighbours_of(std::size_t c) const {
+    return {neighbour_cells_.data() + neighbour_begin_[c],
+            neighbour_cells_.data() + neighbour_begin_[c + 1]};
+  }
+  bool within_eps(std::uint32_t i, std::uint32_t j) const {
+    return (points_[i] - points_[j]).squaredNorm() <= eps2_;
+  }
+
+  /// The other non-empty cells within two cells on each axis, per cell.
+  void list_neighbour_cells() {
+    const std::size_t m = grid_.num_cells();
+    neighbour_begin_.resize(m + 1);
+    neighbour_cells_.clear();
+    for (std::size_t c = 0; c < m; ++c) {
+      neighbour_begin_[c] = neighbour_cells_.size();
+      const VoxelKey k = grid_.cell_key(c);
+      for (std::int32_t dz = -2; dz <= 2; ++dz)
+        for (std::int32_t dy = -2; dy <= 2; ++dy)
+          for (std::int32_t dx = -2; dx <= 2; ++dx) {
+            if (dx == 0 && dy == 0 && dz == 0) continue;
+            const std::int32_t d = grid_.find_cell({k.x + dx, k.y + dy, k.z + dz});
+            if (d >= 0) neighbour_cells_.push_back(d);
+          }
     }
-    bool may_grow(std::uint32_t p) const {
-      return self.grid_.any_cell_in_box(points[p], eps,
-                                        [&](std::size_t c) { return self.open_[c] > 0; });
+    neighbour_begin_[m] = neighbour_cells_.size();
+  }
+
+  void find_core_points(std::size_t n, std::size_t min_points) {
+    const std::size_t m = grid_.num_cells();
+    core_.assign(n, 0);
+    cell_has_core_.assign(m, 0);
+    for (std::size_t c = 0; c < m; ++c) {
+      const std::size_t own = grid_.cell_size_of(c);
+      for (const std::uint32_t* i = grid_.cell_begin(c); i != grid_.cell_end(c); ++i) {
+        if (own < min_points && !has_neighbours(*i, c, min_points - own)) continue;
+        core_[*i] = 1;
+        cell_has_core_[c] = 1;
+      }
     }
-  };
+  }
+  /// Whether point i of cell c has at least `wanted` neighbours in the other cells.
+  bool has_neighbours(std::uint32_t i, std::size_t c, std::size_t wanted) const {
+    std::size_t found = 0;
+    const CellRange r = neighbours_of(c);
+    for (const std::int32_t* d = r.first; d != r.second; ++d) {
+      const auto dc = static_cast<std::size_t>(*d);
+      for (const std::uint32_t* j = grid_.cell_begin(dc); j != grid_.cell_end(dc); ++j)
+        if (within_eps(i, *j) && ++found >= wanted) return true;
+    }
+    return false;
+  }
+  /// Union-find over the cells: cells joined by a pair of core points within eps.
+  void connect_core_cells() {
+    const std::size_t m = grid_.num_cells();
+    parent_.resize(m);
+    for (std::size_t c = 0; c < m; ++c) parent_[c] = static_cast<std::int32_t>(c);
+    for (std::size_t c = 0; c < m; ++c) {
+      if (!cell_has_core_[c]) continue;
+      const CellRange r = neighbours_of(c);
+      for (const std::int32_t* d = r.first; d != r.second; ++d) {
+        const auto dc = static_cast<std::size_t>(*d);
+        if (dc < c || !cell_has_core_[dc]) continue;  // each pair once
+        const std::int32_t a = root(static_cast<std::int32_t>(c)), b = root(*d);
+        if (a != b && core_pair_within_eps(c, dc)) parent_[static_cast<std::size_t>(b)] = a;
+      }
+    }
+  }
+  std::int32_t root(std::int32_t c) {
+    while (parent_[static_cast<std::size_t>(c)] != c) {
+      auto& up = parent_[static_cast<std::size_t>(c)];
+      up = parent_[static_cast<std::size_t>(up)];  // path halving
+      c = up;
+    }
+    return c;
+  }
+  bool core_pair_within_eps(std::size_t a, std::size_t b) const {
+    for (const std::uint32_t* i = grid_.cell_begin(a); i != grid_.cell_end(a); ++i) {
+      if (!core_[*i]) continue;
+      for (const std::uint32_t* j = grid_.cell_begin(b); j != grid_.cell_end(b); ++j)
+        if (core_[*j] && within_eps(*i, *j)) return true;
+    }
+    return false;
+  }
+
+  /// Cluster ids in the order of each cluster's lowest core point, as the canonical order
+  /// numbers them; core points take their cluster's id, and so does each cell with a core.
+  std::int32_t number_clusters(std::vector<std::int32_t>& labels) {
+    const std::size_t m = grid_.num_cells();
+    cluster_of_root_.assign(m, kDbscanNoise);
+    std::int32_t clusters = 0;
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      if (!core_[i]) continue;
+      std::int32_t& id = cluster_of_root_[static_cast<std::size_t>(
+          root(grid_.cell_of(static_cast<std::uint32_t>(i))))];
+      if (id == kDbscanNoise) id = clusters++;
+      labels[i] = id;
+    }
+    cell_cluster_.assign(m, kDbscanNoise);
+    for (std::size_t c = 0; c < m; ++c)
+      if (cell_has_core_[c])
+        cell_cluster_[c] =
+            cluster_of_root_[static_cast<std::size_t>(root(static_cast<std::int32_t>(c)))];
+    return clusters;
+  }
+
+  /// A point that is not a core joins the lowest-numbered cluster with a core point within
+  /// eps of it; the core points of its own cell all are.
+  void label_border_points(std::vector<std::int32_t>& labels) const {
+    for (std::size_t c = 0; c < grid_.num_cells(); ++c) {
+      const CellRange r = neighbours_of(c);
+      for (const std::uint32_t* i = grid_.cell_begin(c); i != grid_.cell_end(c); ++i) {
+        if (core_[*i]) continue;
+        std::int32_t best = cell_cluster_[c];
+        for (const std::int32_t* d = r.first; d != r.second; ++d) {
+          const auto dc = static_cast<std::size_t>(*d);
+          const std::int32_t id = cell_cluster_[dc];
+          if (id == kDbscanNoise || (best != kDbscanNoise && id >= best)) continue;
+          if (reaches_core(*i, dc)) best = id;
+        }
+        labels[*i] = best;
+      }
+    }
+  }
+  bool reaches_core(std::uint32_t i, std::size_t c) const {
+    for (const std::uint32_t* j = grid_.cell_begin(c); j != grid_.cell_end(c); ++j)
+      if (core_[*j] && within_eps(i, *j)) return true;
+    return false;
+  }
 
   search::PointGrid grid_;
-  DbscanScratch scratch_;
-  std::vector<std::uint32_t> open_;  ///< points of each cell not yet in a cluster
+  const Eigen::Vector3f* points_ = nullptr;
+  float eps2_ = 0;
+  std::vector<std::size_t> neighbour_begin_;
+  std::vector<std::int32_t> neighbour_cells_;  ///< per cell: the other cells within two
+  std::vector<std::uint8_t> core_;             ///< per point
+  std::vector<std::uint8_t> cell_has_core_;
+  std::vector<std::int32_t> parent_;  ///< union-find over cells
+  std::vector<std::int32_t> cluster_of_root_;
+  std::vector<std::int32_t> cell_cluster_;  ///< cluster of a cell's core points, or noise
 };
 
 }  // namespace dlivo::dynamic
