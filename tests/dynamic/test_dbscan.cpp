@@ -4,6 +4,8 @@
 #include <dlivo/dynamic/dbscan.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -125,6 +127,82 @@ TEST_CASE("grid DBSCAN equals brute force on dense blobs, lattices at exactly ep
     p.emplace_back(eps * 4.0f, -3.0f, 0.0f);  // a duplicate
     for (const int min_points : {1, 2, 3, 4, 7}) check(p, eps, min_points);
   }
+}
+
+TEST_CASE("grid DBSCAN: pairs exactly eps apart across cell borders, far from the origin") {
+  // Each pair's first point sits just below a cell border of the grid (edges of
+  // PointDbscan::kCellEdge eps), its partner eps away along an axis or a diagonal: the pair
+  // spans the most cells a neighbour can. With min_points 2 every pair is one cluster.
+  const float eps = 0.2f;
+  const float edge = PointDbscan::kCellEdge * eps;
+  PointDbscan dbscan;
+  std::vector<std::int32_t> labels;
+  for (const float cells : {10.0f, 5.0e4f, 1.0e5f}) {
+    std::vector<Eigen::Vector3f> p;
+    const Eigen::Vector3f dirs[] = {{1, 0, 0},
+                                    {0, -1, 0},
+                                    {0, 0, 1},
+                                    Eigen::Vector3f(1, 1, 0).normalized(),
+                                    Eigen::Vector3f(-1, 1, 1).normalized()};
+    for (int k = 0; k < 5; ++k) {
+      const float border = (cells + static_cast<float>(40 * k)) * edge;
+      const float below = std::nextafter(border, 0.0f);
+      const Eigen::Vector3f a(below, -below, below);
+      Eigen::Vector3f b = a + eps * dirs[k];
+      // Far out the sum rounds, maybe beyond eps: step b towards a, one float at a time.
+      for (int step = 0; step < 1000 && (b - a).squaredNorm() > eps * eps; ++step)
+        for (int c = 0; c < 3; ++c) b[c] = std::nextafter(b[c], a[c]);
+      REQUIRE((b - a).squaredNorm() <= eps * eps);
+      REQUIRE((b - a).squaredNorm() > 0.95f * eps * eps);
+      p.push_back(a);
+      p.push_back(b);
+    }
+    DbscanSettings s;
+    s.eps = eps;
+    s.min_points = 2;
+    CHECK(dbscan.run(p.data(), p.size(), s, labels) == 5);
+    CHECK(labels == brute_force_dbscan(p, eps, 2));
+  }
+}
+
+TEST_CASE("grid DBSCAN: a border point between two clusters joins the one found first") {
+  // eps 0.1, min_points 4, along x: the border point B (0.001) reaches one core of each
+  // cluster: a0 (-0.094) of A in another cell, c0 (0.051) of C in its own cell; A and C stay
+  // apart (0.145). B takes the cluster whose lowest point comes first, whichever cell.
+  const std::vector<float> a = {-0.094f, -0.119f, -0.139f, -0.159f};
+  const std::vector<float> c = {0.051f, 0.111f, 0.121f, 0.131f};
+  PointDbscan dbscan;
+  std::vector<std::int32_t> labels;
+  DbscanSettings s;
+  s.eps = 0.1;
+  s.min_points = 4;
+  for (const bool a_first : {true, false}) {
+    std::vector<Eigen::Vector3f> p;
+    for (const float x : a_first ? a : c) p.emplace_back(x, 0.05f, 0.05f);
+    for (const float x : a_first ? c : a) p.emplace_back(x, 0.05f, 0.05f);
+    p.emplace_back(0.001f, 0.05f, 0.05f);
+    CHECK(dbscan.run(p.data(), p.size(), s, labels) == 2);
+    REQUIRE(labels == brute_force_dbscan(p, 0.1f, 4));
+    CHECK(labels.back() == 0);
+    CHECK(labels[a_first ? 0 : 4] == (a_first ? 0 : 1));  // A's cluster
+  }
+}
+
+TEST_CASE("grid DBSCAN: points with a non-finite coordinate are noise") {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<Eigen::Vector3f> p;
+  for (int i = 0; i < 4; ++i) p.emplace_back(0.0f, nan, 0.0f);
+  for (int i = 0; i < 4; ++i) p.emplace_back(inf, 0.0f, 0.0f);
+  for (int i = 0; i < 4; ++i) p.emplace_back(0.01f * static_cast<float>(i), 0.0f, 0.0f);
+  PointDbscan dbscan;
+  std::vector<std::int32_t> labels;
+  DbscanSettings s;
+  s.eps = 0.1;
+  s.min_points = 1;
+  CHECK(dbscan.run(p.data(), p.size(), s, labels) == 1);  // the four finite points
+  CHECK(std::count(labels.begin(), labels.begin() + 8, kDbscanNoise) == 8);
+  CHECK(labels == brute_force_dbscan(p, 0.1f, 1));
 }
 
 TEST_CASE("dbscan() over a brute-force neighbour search equals the reference") {

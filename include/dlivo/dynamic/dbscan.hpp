@@ -29,22 +29,12 @@ struct DbscanScratch {
   std::vector<std::uint32_t> neighbours;
 };
 
-/// Hooks that let a search skip work which cannot change the labels: `closed(j)` is called
-/// when item j joins a cluster (it can never change again); a cluster's point p is expanded
-/// only if `may_grow(p)`, which may answer false when no item within eps of p is still
-/// unvisited or noise (expanding p could then label nothing). These defaults skip nothing.
-struct NoDbscanHooks {
-  void closed(std::uint32_t) const {}
-  bool may_grow(std::uint32_t) const { return true; }
-};
-
 /// Cluster n items. `for_each_neighbour(i, f)` must call f(j) for every item j within eps of
 /// item i, i itself included. Writes labels[i] = cluster id (0, 1, ...) or kDbscanNoise and
 /// returns the number of clusters.
-template <typename NeighbourSearch, typename Hooks = NoDbscanHooks>
+template <typename NeighbourSearch>
 std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min_points,
-                    std::vector<std::int32_t>& labels, DbscanScratch& scratch,
-                    Hooks&& hooks = Hooks{}) {
+                    std::vector<std::int32_t>& labels, DbscanScratch& scratch) {
   DLIVO_ENSURE(min_points >= 1, "dbscan: min_points must be at least 1");
   constexpr std::int32_t kUnvisited = -2;
   labels.assign(n, kUnvisited);
@@ -62,7 +52,6 @@ std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min
     }
     const std::int32_t id = clusters++;
     labels[seed] = id;
-    hooks.closed(static_cast<std::uint32_t>(seed));
     scratch.frontier.clear();
     // A neighbour joins: unvisited ones are expanded in turn; noise points were already found
     // not to be cores and become border points.
@@ -70,13 +59,11 @@ std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min
       if (labels[j] != kUnvisited && labels[j] != kDbscanNoise) return;
       if (labels[j] == kUnvisited) scratch.frontier.push_back(j);
       labels[j] = id;
-      hooks.closed(j);
     };
     for (std::uint32_t j : scratch.neighbours) join(j);
     // Expand: every core point's neighbours join the cluster.
     for (std::size_t f = 0; f < scratch.frontier.size(); ++f) {
       const std::uint32_t p = scratch.frontier[f];
-      if (!hooks.may_grow(p)) continue;
       neighbours_of(p);
       if (static_cast<int>(scratch.neighbours.size()) < min_points) continue;  // border
       for (std::uint32_t j : scratch.neighbours) join(j);
@@ -93,12 +80,13 @@ std::int32_t dbscan(std::size_t n, NeighbourSearch&& for_each_neighbour, int min
 /// point, and a border point joins the lowest-numbered cluster with a core point within eps:
 /// exactly the labels of dbscan() in its canonical order (tests/dynamic/test_dbscan.cpp
 /// checks them against a brute-force DBSCAN). Exact while coordinates stay below about
-/// 10^5 eps, where float rounding of the cell keys stays far below the cells' slack.
+/// 10^5 eps (20 km at eps = 0.2 m): there float rounding of a cell key stays under half the
+/// slack of kCellEdge. Points with a non-finite coordinate are noise, as within no eps.
 class PointDbscan {
  public:
-  /// Cell edge [eps]: 1 % over eps / 2, so the cell diagonal stays at 0.875 eps and a
-  /// neighbour within eps stays within two cells on each axis despite rounding.
-  static constexpr float kCellEdge = 0.505f;
+  /// Cell edge [eps], between the two bounds below with a slack of about 0.09 cell to each:
+  /// the cell diagonal is 0.91 eps, and a neighbour at eps lies 1.9 cells away.
+  static constexpr float kCellEdge = 0.525f;
   static_assert(3.0f * kCellEdge * kCellEdge < 1.0f,
                 "PointDbscan: any two points of one cell must lie within eps");
   static_assert(2.0f * kCellEdge > 1.0f,
@@ -112,7 +100,9 @@ class PointDbscan {
     if (n == 0) return 0;
     points_ = points;
     eps2_ = static_cast<float>(s.eps) * static_cast<float>(s.eps);
-    grid_.build(points, n, kCellEdge * static_cast<float>(s.eps));
+    finite_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) finite_[i] = points[i].allFinite() ? 1 : 0;
+    grid_.build(points, n, kCellEdge * static_cast<float>(s.eps), finite_.data());
     list_neighbour_cells();
     find_core_points(n, static_cast<std::size_t>(s.min_points));
     connect_core_cells();
@@ -253,6 +243,7 @@ class PointDbscan {
   }
 
   search::PointGrid grid_;
+  std::vector<std::uint8_t> finite_;  ///< per point: the grid's mask
   const Eigen::Vector3f* points_ = nullptr;
   float eps2_ = 0;
   std::vector<std::size_t> neighbour_begin_;
