@@ -60,6 +60,7 @@ struct ConsistencyStats {
 class SpatialConsistencyCheck {
  public:
   void reserve(std::size_t points) {
+    dbscan_.reserve(points);
     candidate_of_.reserve(points);
     candidates_.reserve(points);
     positions_.reserve(points);

@@ -6,9 +6,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
@@ -92,6 +92,13 @@ class PointDbscan {
   static_assert(2.0f * kCellEdge > 1.0f,
                 "PointDbscan: a neighbour within eps must lie within two cells on each axis");
 
+  /// Room for runs of up to `points` points (a cell per point at most): no allocation then.
+  void reserve(std::size_t points) {
+    grid_.reserve(points, points);
+    for (auto* v : {&finite_, &core_, &cell_has_core_}) v->reserve(points);
+    for (auto* v : {&parent_, &cluster_of_root_, &cell_cluster_}) v->reserve(points);
+  }
+
   std::int32_t run(const Eigen::Vector3f* points, std::size_t n, const DbscanSettings& s,
                    std::vector<std::int32_t>& labels) {
     DLIVO_ENSURE(s.eps > 0.0, "dbscan: eps must be positive");
@@ -103,7 +110,6 @@ class PointDbscan {
     finite_.resize(n);
     for (std::size_t i = 0; i < n; ++i) finite_[i] = points[i].allFinite() ? 1 : 0;
     grid_.build(points, n, kCellEdge * static_cast<float>(s.eps), finite_.data());
-    list_neighbour_cells();
     find_core_points(n, static_cast<std::size_t>(s.min_points));
     connect_core_cells();
     const std::int32_t clusters = number_clusters(labels);
@@ -112,53 +118,51 @@ class PointDbscan {
   }
 
  private:
-  using CellRange = std::pair<const std::int32_t*, const std::int32_t*>;
-  CellRange neighbours_of(std::size_t c) const {
-    return {neighbour_cells_.data() + neighbour_begin_[c],
-            neighbour_cells_.data() + neighbour_begin_[c + 1]};
+  /// The other non-empty cells within two cells on each axis of cell c (up to 124), listed
+  /// when a pass needs them rather than stored: the passes' lists would grow with the
+  /// candidates, and a warm detector must not allocate.
+  struct NeighbourCells {
+    std::array<std::int32_t, 124> id;
+    std::size_t size = 0;
+    const std::int32_t* begin() const { return id.data(); }
+    const std::int32_t* end() const { return id.data() + size; }
+  };
+  void list_neighbour_cells(std::size_t c, NeighbourCells& out) const {
+    out.size = 0;
+    const VoxelKey k = grid_.cell_key(c);
+    for (std::int32_t dz = -2; dz <= 2; ++dz)
+      for (std::int32_t dy = -2; dy <= 2; ++dy)
+        for (std::int32_t dx = -2; dx <= 2; ++dx) {
+          if (dx == 0 && dy == 0 && dz == 0) continue;
+          const std::int32_t d = grid_.find_cell({k.x + dx, k.y + dy, k.z + dz});
+          if (d >= 0) out.id[out.size++] = d;
+        }
   }
   bool within_eps(std::uint32_t i, std::uint32_t j) const {
     return (points_[i] - points_[j]).squaredNorm() <= eps2_;
-  }
-
-  /// The other non-empty cells within two cells on each axis, per cell.
-  void list_neighbour_cells() {
-    const std::size_t m = grid_.num_cells();
-    neighbour_begin_.resize(m + 1);
-    neighbour_cells_.clear();
-    for (std::size_t c = 0; c < m; ++c) {
-      neighbour_begin_[c] = neighbour_cells_.size();
-      const VoxelKey k = grid_.cell_key(c);
-      for (std::int32_t dz = -2; dz <= 2; ++dz)
-        for (std::int32_t dy = -2; dy <= 2; ++dy)
-          for (std::int32_t dx = -2; dx <= 2; ++dx) {
-            if (dx == 0 && dy == 0 && dz == 0) continue;
-            const std::int32_t d = grid_.find_cell({k.x + dx, k.y + dy, k.z + dz});
-            if (d >= 0) neighbour_cells_.push_back(d);
-          }
-    }
-    neighbour_begin_[m] = neighbour_cells_.size();
   }
 
   void find_core_points(std::size_t n, std::size_t min_points) {
     const std::size_t m = grid_.num_cells();
     core_.assign(n, 0);
     cell_has_core_.assign(m, 0);
+    NeighbourCells near;
     for (std::size_t c = 0; c < m; ++c) {
       const std::size_t own = grid_.cell_size_of(c);
+      const bool full = own >= min_points;
+      if (!full) list_neighbour_cells(c, near);
       for (const std::uint32_t* i = grid_.cell_begin(c); i != grid_.cell_end(c); ++i) {
-        if (own < min_points && !has_neighbours(*i, c, min_points - own)) continue;
+        if (!full && !has_neighbours(*i, near, min_points - own)) continue;
         core_[*i] = 1;
         cell_has_core_[c] = 1;
       }
     }
   }
-  /// Whether point i of cell c has at least `wanted` neighbours in the other cells.
-  bool has_neighbours(std::uint32_t i, std::size_t c, std::size_t wanted) const {
+  /// Whether point i has at least `wanted` neighbours in the cells `near`.
+  bool has_neighbours(std::uint32_t i, const NeighbourCells& near, std::size_t wanted) const {
     std::size_t found = 0;
-    const CellRange r = neighbours_of(c);
-    for (const std::int32_t* d = r.first; d != r.second; ++d) {
-      const auto dc = static_cast<std::size_t>(*d);
+    for (const std::int32_t d : near) {
+      const auto dc = static_cast<std::size_t>(d);
       for (const std::uint32_t* j = grid_.cell_begin(dc); j != grid_.cell_end(dc); ++j)
         if (within_eps(i, *j) && ++found >= wanted) return true;
     }
@@ -169,13 +173,14 @@ class PointDbscan {
     const std::size_t m = grid_.num_cells();
     parent_.resize(m);
     for (std::size_t c = 0; c < m; ++c) parent_[c] = static_cast<std::int32_t>(c);
+    NeighbourCells near;
     for (std::size_t c = 0; c < m; ++c) {
       if (!cell_has_core_[c]) continue;
-      const CellRange r = neighbours_of(c);
-      for (const std::int32_t* d = r.first; d != r.second; ++d) {
-        const auto dc = static_cast<std::size_t>(*d);
+      list_neighbour_cells(c, near);
+      for (const std::int32_t d : near) {
+        const auto dc = static_cast<std::size_t>(d);
         if (dc < c || !cell_has_core_[dc]) continue;  // each pair once
-        const std::int32_t a = root(static_cast<std::int32_t>(c)), b = root(*d);
+        const std::int32_t a = root(static_cast<std::int32_t>(c)), b = root(d);
         if (a != b && core_pair_within_eps(c, dc)) parent_[static_cast<std::size_t>(b)] = a;
       }
     }
@@ -221,13 +226,15 @@ class PointDbscan {
   /// A point that is not a core joins the lowest-numbered cluster with a core point within
   /// eps of it; the core points of its own cell all are.
   void label_border_points(std::vector<std::int32_t>& labels) const {
+    NeighbourCells near;
     for (std::size_t c = 0; c < grid_.num_cells(); ++c) {
-      const CellRange r = neighbours_of(c);
+      bool listed = false;
       for (const std::uint32_t* i = grid_.cell_begin(c); i != grid_.cell_end(c); ++i) {
         if (core_[*i]) continue;
+        if (!listed) list_neighbour_cells(c, near), listed = true;
         std::int32_t best = cell_cluster_[c];
-        for (const std::int32_t* d = r.first; d != r.second; ++d) {
-          const auto dc = static_cast<std::size_t>(*d);
+        for (const std::int32_t d : near) {
+          const auto dc = static_cast<std::size_t>(d);
           const std::int32_t id = cell_cluster_[dc];
           if (id == kDbscanNoise || (best != kDbscanNoise && id >= best)) continue;
           if (reaches_core(*i, dc)) best = id;
@@ -246,9 +253,7 @@ class PointDbscan {
   std::vector<std::uint8_t> finite_;  ///< per point: the grid's mask
   const Eigen::Vector3f* points_ = nullptr;
   float eps2_ = 0;
-  std::vector<std::size_t> neighbour_begin_;
-  std::vector<std::int32_t> neighbour_cells_;  ///< per cell: the other cells within two
-  std::vector<std::uint8_t> core_;             ///< per point
+  std::vector<std::uint8_t> core_;  ///< per point
   std::vector<std::uint8_t> cell_has_core_;
   std::vector<std::int32_t> parent_;  ///< union-find over cells
   std::vector<std::int32_t> cluster_of_root_;
