@@ -79,7 +79,7 @@ TEST_CASE("classify and correct_current allocate nothing once warm") {
   CHECK(g_allocations.load() == 1);
 }
 
-TEST_CASE("DBSCAN allocates nothing on a second run of the same size") {
+TEST_CASE("DBSCAN allocates nothing once reserved for its number of points") {
   std::vector<Eigen::Vector3f> p;
   for (int i = 0; i < 3000; ++i) {  // two dense blobs and a sparse fringe
     const float f = static_cast<float>(i);
@@ -87,15 +87,16 @@ TEST_CASE("DBSCAN allocates nothing on a second run of the same size") {
     p.emplace_back(x, 0.1f * std::cos(1.3f * f), (i % 7 == 0 ? 0.5f : 0.1f) * std::sin(2.1f * f));
   }
   dlivo::dynamic::PointDbscan dbscan;
-  std::vector<std::int32_t> labels;
+  dbscan.reserve(p.size());
+  std::vector<std::int32_t> labels(p.size());
   dlivo::dynamic::DbscanSettings s;
   s.eps = 0.05;
   s.min_points = 5;
-  const std::int32_t clusters = dbscan.run(p.data(), p.size(), s, labels);
-  for (Eigen::Vector3f& q : p) q.x() += 0.013f;  // other cells, the same number of points
   g_allocations = 0;
   g_counting = true;
-  dbscan.run(p.data(), p.size(), s, labels);
+  const std::int32_t clusters = dbscan.run(p.data(), p.size(), s, labels);
+  for (Eigen::Vector3f& q : p) q.x() += 0.013f;  // other cells
+  dbscan.run(p.data(), p.size() / 2, s, labels);
   g_counting = false;
   CHECK(clusters >= 2);
   CHECK(g_allocations.load() == 0);
