@@ -993,11 +993,23 @@ class PointGrid {
   /// every cell the ball touches is visited).
   template <typename F>
   void for_each_in_radius(const Eigen::Vector3f& q, float radius, F&& f) const {
+    for_each_in_radius_of_cells(
+        q, radius, [](std::size_t) { return true; },
+        [&](std::uint32_t i, float d2, std::size_t) { f(i, d2); });
+  }
+
+  /// for_each_in_radius over the cells for which visit_cell(cell id) holds, the others
+  /// skipped without looking at their points; f(index, squared distance, cell id). A caller
+  /// that keeps a per-cell count of points still of interest passes over spent cells.
+  template <typename CellPred, typename F>
+  void for_each_in_radius_of_cells(const Eigen::Vector3f& q, float radius, CellPred&& visit_cell,
+                                   F&& f) const {
     const float r2 = radius * radius;
     any_cell_in_box(q, radius, [&](std::size_t c) {
+      if (!visit_cell(c)) return false;
       for (const std::uint32_t* m = cell_begin(c); m != cell_end(c); ++m) {
         const float d2 = (points_[*m] - q).squaredNorm();
-        if (d2 <= r2) f(*m, d2);
+        if (d2 <= r2) f(*m, d2, c);
       }
       return false;  // visit every cell
     });
@@ -1441,30 +1453,25 @@ class SpatialConsistencyCheck {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
       count_open(scan_grid, eligible);
-      const float gr2 = gr * gr;
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue
         const Eigen::Vector3f& q = points[dynamic_[f]];
         const auto id = static_cast<std::size_t>(cluster_of_[f]);
         const Eigen::Vector3f lo = box_lo_[id] - margin, hi = box_hi_[id] + margin;
         // Only cells with points left to visit are searched: inside a dense mover that is
         // none, and a cell's visited points would be passed over anyway.
-        scan_grid.any_cell_in_box(q, gr, [&](std::size_t c) {
-          if (open_[c] == 0) return false;
-          for (const std::uint32_t* m = scan_grid.cell_begin(c); m != scan_grid.cell_end(c); ++m) {
-            const std::uint32_t j = *m;
-            if (candidate_of_[j] != 0 || (eligible != nullptr && eligible[j] == 0)) continue;
-            const Eigen::Vector3f& p = points[j];
-            if ((p - q).squaredNorm() > gr2) continue;
-            if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
-            candidate_of_[j] = 1;  // visited either way
-            --open_[c];
-            if (on_structure(p)) continue;
-            dynamic_.push_back(j);
-            cluster_of_.push_back(static_cast<std::int32_t>(id));
-            ++stats_.grown;
-          }
-          return false;  // visit every open cell
-        });
+        scan_grid.for_each_in_radius_of_cells(
+            q, gr, [&](std::size_t c) { return open_[c] > 0; },
+            [&](std::uint32_t j, float, std::size_t c) {
+              if (candidate_of_[j] != 0 || (eligible != nullptr && eligible[j] == 0)) return;
+              const Eigen::Vector3f& p = points[j];
+              if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return;
+              candidate_of_[j] = 1;  // visited either way
+              --open_[c];
+              if (on_structure(p)) return;
+              dynamic_.push_back(j);
+              cluster_of_.push_back(static_cast<std::int32_t>(id));
+              ++stats_.grown;
+            });
       }
     }
     stats_.dynamic_points = dynamic_.size();

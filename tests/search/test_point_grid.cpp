@@ -73,6 +73,35 @@ TEST_CASE("any_cell_in_box asks about exactly the cells a radius search visits")
   }
 }
 
+TEST_CASE("a cell-filtered radius search finds exactly the in-radius points of admitted cells") {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+  std::vector<Eigen::Vector3f> pts(3000);
+  for (auto& p : pts) p = {u(rng), u(rng), 0.3f * u(rng)};
+  dlivo::search::PointGrid grid;
+  grid.build(pts.data(), pts.size(), 0.15f);
+  for (int q = 0; q < 200; ++q) {
+    const Eigen::Vector3f c(u(rng), u(rng), 0.3f * u(rng));
+    const float r = 0.05f + 0.002f * static_cast<float>(q);
+    const auto admitted = [&](std::size_t cell) {
+      return (cell + static_cast<std::size_t>(q)) % 3 != 0;
+    };
+    std::vector<std::uint32_t> got, ref;
+    grid.for_each_in_radius_of_cells(c, r, admitted,
+                                     [&](std::uint32_t i, float d2, std::size_t cell) {
+                                       CHECK(static_cast<std::int32_t>(cell) == grid.cell_of(i));
+                                       CHECK(d2 == doctest::Approx((pts[i] - c).squaredNorm()));
+                                       got.push_back(i);
+                                     });
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      if (admitted(static_cast<std::size_t>(grid.cell_of(i))) &&
+          (pts[i] - c).squaredNorm() <= r * r)
+        ref.push_back(static_cast<std::uint32_t>(i));
+    std::sort(got.begin(), got.end());
+    REQUIRE(got == ref);
+  }
+}
+
 TEST_CASE("build_parent gives exactly the grid build() gives at twice the edge") {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-3.0f, 3.0f);

@@ -99,11 +99,23 @@ class PointGrid {
   /// every cell the ball touches is visited).
   template <typename F>
   void for_each_in_radius(const Eigen::Vector3f& q, float radius, F&& f) const {
+    for_each_in_radius_of_cells(
+        q, radius, [](std::size_t) { return true; },
+        [&](std::uint32_t i, float d2, std::size_t) { f(i, d2); });
+  }
+
+  /// for_each_in_radius over the cells for which visit_cell(cell id) holds, the others
+  /// skipped without looking at their points; f(index, squared distance, cell id). A caller
+  /// that keeps a per-cell count of points still of interest passes over spent cells.
+  template <typename CellPred, typename F>
+  void for_each_in_radius_of_cells(const Eigen::Vector3f& q, float radius, CellPred&& visit_cell,
+                                   F&& f) const {
     const float r2 = radius * radius;
     any_cell_in_box(q, radius, [&](std::size_t c) {
+      if (!visit_cell(c)) return false;
       for (const std::uint32_t* m = cell_begin(c); m != cell_end(c); ++m) {
         const float d2 = (points_[*m] - q).squaredNorm();
-        if (d2 <= r2) f(*m, d2);
+        if (d2 <= r2) f(*m, d2, c);
       }
       return false;  // visit every cell
     });
