@@ -720,6 +720,85 @@ struct VoxelKeyHash {
 #include <utility>
 #include <vector>
 
+// ---- begin dlivo/core/large_table_allocator.hpp ----
+// LargeTableAllocator: the allocator of the big hash tables and point pools, which asks the
+// kernel to back them with transparent huge pages.
+//
+// Why: a voxel hash of millions of slots is read at random, a cache miss per lookup by design.
+// With 4 KiB pages nearly every such miss is a TLB miss as well, and every page faults the
+// first time it is touched, which stalls the frame in which a table doubles. One 2 MiB page
+// covers 512 small ones. Allocations smaller than a huge page, and systems without
+// madvise(MADV_HUGEPAGE), get ordinary memory: only speed differs, never results.
+
+#include <cstddef>
+#include <new>
+#include <vector>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+namespace dlivo {
+
+namespace detail {
+/// The huge page size of x86-64 and of 4 KiB-page AArch64; blocks from this size up are
+/// aligned to it so that whole huge pages fit inside them.
+constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
+
+/// Only a hint: a kernel without transparent huge pages (or with them off) ignores it.
+inline void advise_huge_pages(void* p, std::size_t bytes) noexcept {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  (void)madvise(p, bytes, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+}  // namespace detail
+
+template <class T>
+struct LargeTableAllocator {
+  static_assert(alignof(T) <= __STDCPP_DEFAULT_NEW_ALIGNMENT__,
+                "LargeTableAllocator: over-aligned types are not supported (small blocks come "
+                "from the plain operator new)");
+  using value_type = T;
+
+  LargeTableAllocator() noexcept = default;
+  template <class U>
+  LargeTableAllocator(const LargeTableAllocator<U>&) noexcept {}
+
+  T* allocate(std::size_t n) {
+    // n * sizeof(T) cannot overflow: std::vector checks n against max_size() first.
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < detail::kHugePageBytes) return static_cast<T*>(::operator new(bytes));
+    void* p = ::operator new (bytes, std::align_val_t{detail::kHugePageBytes});
+    detail::advise_huge_pages(p, bytes);
+    return static_cast<T*>(p);
+  }
+
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n * sizeof(T) < detail::kHugePageBytes)
+      ::operator delete(p);
+    else
+      ::operator delete (p, std::align_val_t{detail::kHugePageBytes});
+  }
+
+  template <class U>
+  bool operator==(const LargeTableAllocator<U>&) const noexcept {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const LargeTableAllocator<U>&) const noexcept {
+    return false;
+  }
+};
+
+/// A std::vector whose buffer, once it reaches a huge page, is huge-page backed.
+template <class T>
+using LargeVector = std::vector<T, LargeTableAllocator<T>>;
+
+}  // namespace dlivo
+// ---- end dlivo/core/large_table_allocator.hpp ----
 // ---- begin dlivo/core/prefetch.hpp ----
 // prefetch(): a cache hint that the optimiser cannot drop.
 //
@@ -888,7 +967,7 @@ class VoxelHashMap {
   }
 
   void rehash(std::size_t capacity) {
-    std::vector<Slot> old;
+    LargeVector<Slot> old;
     old.swap(slots_);
     slots_.assign(capacity, Slot{});
     size_ = 0;
@@ -902,7 +981,7 @@ class VoxelHashMap {
     }
   }
 
-  std::vector<Slot> slots_ = std::vector<Slot>(16);
+  LargeVector<Slot> slots_ = LargeVector<Slot>(16);
   std::size_t size_ = 0;
 };
 
@@ -2445,7 +2524,7 @@ class TimedVoxelGrid {
   float inv_voxel_size_ = 10.0f;
   VoxelHashMap<VoxelRecord> index_;
   VoxelHashMap<std::uint32_t> coarse_;  ///< non-empty voxels per coarse block
-  std::vector<TimedPoint> arena_;
+  LargeVector<TimedPoint> arena_;
   std::vector<std::vector<std::uint32_t>> free_;
   std::vector<Batch> batches_;
   std::size_t head_ = 0;
@@ -9733,7 +9812,7 @@ class VoxelIndex {
     table_[i] = {key, slot};
   }
   void rehash(std::size_t size) {
-    std::vector<Entry> old;
+    LargeVector<Entry> old;
     old.swap(table_);
     table_.assign(size, Entry{});
     for (const Entry& e : old) {
@@ -9741,7 +9820,7 @@ class VoxelIndex {
     }
   }
 
-  std::vector<Entry> table_;
+  LargeVector<Entry> table_;
 };
 
 }  // namespace dlivo::map::detail
@@ -10077,7 +10156,7 @@ class VoxelMap {
 
   VoxelMapSettings s_;
   double inv_size_ = 2.0;
-  std::vector<Eigen::Vector3f> points_;  ///< voxel v owns [v * max_points, (v + 1) * max_points)
+  LargeVector<Eigen::Vector3f> points_;  ///< voxel v owns [v * max_points, (v + 1) * max_points)
   std::vector<VoxelKey> keys_;
   std::vector<std::uint16_t> counts_;
   std::vector<std::int32_t> prev_, next_;  ///< LRU list: head_ most recent, tail_ oldest
@@ -11029,7 +11108,7 @@ class PackedVoxelSet {
 
   template <typename KeptKey>
   void rebuild_keeping(KeptKey&& kept_key) {
-    std::vector<std::uint64_t> old;
+    LargeVector<std::uint64_t> old;
     old.swap(slots_);
     std::size_t kept = 0;
     for (const std::uint64_t key : old)
@@ -11060,14 +11139,14 @@ class PackedVoxelSet {
     ++size_;
   }
   void rehash(std::size_t capacity) {
-    std::vector<std::uint64_t> old(capacity, kEmpty);
+    LargeVector<std::uint64_t> old(capacity, kEmpty);
     old.swap(slots_);
     size_ = 0;
     for (const std::uint64_t key : old)
       if (key != kEmpty) place(key);
   }
 
-  std::vector<std::uint64_t> slots_ = std::vector<std::uint64_t>(16, kEmpty);
+  LargeVector<std::uint64_t> slots_ = LargeVector<std::uint64_t>(16, kEmpty);
   std::size_t size_ = 0;
 };
 
@@ -13761,7 +13840,9 @@ class VisibilityFilter {
  public:
   using Settings = VisibilityFilterSettings;
 
-  explicit VisibilityFilter(const Settings& s = {}) { configure(s); }
+  // The image is built at the settings' resolution at once: the default one is finer, and
+  // allocating it first would fault in pages that are never used.
+  explicit VisibilityFilter(const Settings& s = {}) : image_(s.image) { configure(s); }
 
   void configure(const Settings& s) {
     DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
@@ -13887,9 +13968,9 @@ class VisibilityFilter {
 
   Settings settings_;
   RangeImage image_;
-  std::vector<Entry> entries_;
-  std::size_t head_ = 0;     ///< entries before it are decided and past their wait
-  std::size_t decided_ = 0;  ///< decided entries in the buffer (all before head_, some after)
+  LargeVector<Entry> entries_;  ///< tens of thousands of waiting points on a spinning LiDAR
+  std::size_t head_ = 0;        ///< entries before it are decided and past their wait
+  std::size_t decided_ = 0;     ///< decided entries in the buffer (all before head_, some after)
   std::uint32_t frame_ = 0;
 };
 

@@ -41,6 +41,19 @@ void operator delete(void* p, std::size_t) noexcept {
 void operator delete[](void* p, std::size_t) noexcept {
   std::free(p);
 }
+// The aligned forms: the large tables (core/large_table_allocator.hpp) come from them.
+void* operator new(std::size_t n, std::align_val_t align) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  void* p = nullptr;
+  if (posix_memalign(&p, static_cast<std::size_t>(align), n == 0 ? 1 : n) == 0) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 
 TEST_CASE("classify and correct_current allocate nothing once warm") {
   dlivo_test::Scene scene;

@@ -36,4 +36,17 @@ struct AllocationCounter {
 [[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }
+// The aligned forms: the large tables (core/large_table_allocator.hpp) come from them.
+[[gnu::noinline]] void* operator new(std::size_t size, std::align_val_t align) {
+  if (dlivo::test::g_count_allocations) ++dlivo::test::g_allocations;
+  void* p = nullptr;
+  if (posix_memalign(&p, static_cast<std::size_t>(align), size == 0 ? 1 : size) == 0) return p;
+  throw std::bad_alloc();
+}
+[[gnu::noinline]] void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+[[gnu::noinline]] void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 #endif

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/large_table_allocator.hpp>
 #include <dlivo/map/range_image.hpp>
 
 namespace dlivo::map {
@@ -69,7 +70,9 @@ class VisibilityFilter {
  public:
   using Settings = VisibilityFilterSettings;
 
-  explicit VisibilityFilter(const Settings& s = {}) { configure(s); }
+  // The image is built at the settings' resolution at once: the default one is finer, and
+  // allocating it first would fault in pages that are never used.
+  explicit VisibilityFilter(const Settings& s = {}) : image_(s.image) { configure(s); }
 
   void configure(const Settings& s) {
     DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
@@ -195,9 +198,9 @@ class VisibilityFilter {
 
   Settings settings_;
   RangeImage image_;
-  std::vector<Entry> entries_;
-  std::size_t head_ = 0;     ///< entries before it are decided and past their wait
-  std::size_t decided_ = 0;  ///< decided entries in the buffer (all before head_, some after)
+  LargeVector<Entry> entries_;  ///< tens of thousands of waiting points on a spinning LiDAR
+  std::size_t head_ = 0;        ///< entries before it are decided and past their wait
+  std::size_t decided_ = 0;     ///< decided entries in the buffer (all before head_, some after)
   std::uint32_t frame_ = 0;
 };
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/large_table_allocator.hpp>
 #include <dlivo/core/voxel_key.hpp>
 #include <dlivo/map/detail/voxel_index.hpp>
 
@@ -344,7 +345,7 @@ class VoxelMap {
 
   VoxelMapSettings s_;
   double inv_size_ = 2.0;
-  std::vector<Eigen::Vector3f> points_;  ///< voxel v owns [v * max_points, (v + 1) * max_points)
+  LargeVector<Eigen::Vector3f> points_;  ///< voxel v owns [v * max_points, (v + 1) * max_points)
   std::vector<VoxelKey> keys_;
   std::vector<std::uint16_t> counts_;
   std::vector<std::int32_t> prev_, next_;  ///< LRU list: head_ most recent, tail_ oldest

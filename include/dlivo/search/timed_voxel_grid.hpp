@@ -19,6 +19,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/large_table_allocator.hpp>
 #include <dlivo/core/voxel_key.hpp>
 #include <dlivo/search/detail/morton.hpp>
 #include <dlivo/search/voxel_hash.hpp>
@@ -262,7 +263,7 @@ class TimedVoxelGrid {
   float inv_voxel_size_ = 10.0f;
   VoxelHashMap<VoxelRecord> index_;
   VoxelHashMap<std::uint32_t> coarse_;  ///< non-empty voxels per coarse block
-  std::vector<TimedPoint> arena_;
+  LargeVector<TimedPoint> arena_;
   std::vector<std::vector<std::uint32_t>> free_;
   std::vector<Batch> batches_;
   std::size_t head_ = 0;

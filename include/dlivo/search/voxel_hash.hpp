@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/large_table_allocator.hpp>
 #include <dlivo/core/prefetch.hpp>
 #include <dlivo/core/voxel_key.hpp>
 
@@ -160,7 +161,7 @@ class VoxelHashMap {
   }
 
   void rehash(std::size_t capacity) {
-    std::vector<Slot> old;
+    LargeVector<Slot> old;
     old.swap(slots_);
     slots_.assign(capacity, Slot{});
     size_ = 0;
@@ -174,7 +175,7 @@ class VoxelHashMap {
     }
   }
 
-  std::vector<Slot> slots_ = std::vector<Slot>(16);
+  LargeVector<Slot> slots_ = LargeVector<Slot>(16);
   std::size_t size_ = 0;
 };
 

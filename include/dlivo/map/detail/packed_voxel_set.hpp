@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <dlivo/core/large_table_allocator.hpp>
 #include <dlivo/core/prefetch.hpp>
 #include <dlivo/core/voxel_key.hpp>
 
@@ -115,7 +116,7 @@ class PackedVoxelSet {
 
   template <typename KeptKey>
   void rebuild_keeping(KeptKey&& kept_key) {
-    std::vector<std::uint64_t> old;
+    LargeVector<std::uint64_t> old;
     old.swap(slots_);
     std::size_t kept = 0;
     for (const std::uint64_t key : old)
@@ -146,14 +147,14 @@ class PackedVoxelSet {
     ++size_;
   }
   void rehash(std::size_t capacity) {
-    std::vector<std::uint64_t> old(capacity, kEmpty);
+    LargeVector<std::uint64_t> old(capacity, kEmpty);
     old.swap(slots_);
     size_ = 0;
     for (const std::uint64_t key : old)
       if (key != kEmpty) place(key);
   }
 
-  std::vector<std::uint64_t> slots_ = std::vector<std::uint64_t>(16, kEmpty);
+  LargeVector<std::uint64_t> slots_ = LargeVector<std::uint64_t>(16, kEmpty);
   std::size_t size_ = 0;
 };
 

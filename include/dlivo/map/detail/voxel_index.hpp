@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <dlivo/core/large_table_allocator.hpp>
 #include <dlivo/core/voxel_key.hpp>
 #include <dlivo/lidar/detail/voxel_hash.hpp>
 
@@ -74,7 +75,7 @@ class VoxelIndex {
     table_[i] = {key, slot};
   }
   void rehash(std::size_t size) {
-    std::vector<Entry> old;
+    LargeVector<Entry> old;
     old.swap(table_);
     table_.assign(size, Entry{});
     for (const Entry& e : old) {
@@ -82,7 +83,7 @@ class VoxelIndex {
     }
   }
 
-  std::vector<Entry> table_;
+  LargeVector<Entry> table_;
 };
 
 }  // namespace dlivo::map::detail
