@@ -10989,7 +10989,9 @@ void EstimatorT<State_>::insert_update_points() {
 // with a memory bound (voxels far behind the sensor are forgotten, not lost: they were written).
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -11052,10 +11054,12 @@ class PackedVoxelSet {
   bool erase(const VoxelKey& k) { return erase_packed(pack(k)); }
 
   /// Keeps the keys for which keep(dx, dy, dz) is true, where (dx, dy, dz) is the key's
-  /// offset from `reference` in voxels. A first pass only counts: a sensor that stays within
-  /// the radius forgets nothing, and the table (millions of keys, far beyond the caches) is
-  /// left as it is. A few forgotten keys are erased where they lie; many make the table
-  /// rebuilt at the size the kept keys need.
+  /// offset from `reference` in voxels, in one pass over the table in slot order. Slots are
+  /// only read until the first forgotten key; from there every key is lifted out of its slot
+  /// and placed again from its home, which lies behind it in the same probe run, so the
+  /// writes follow the read position (a table of millions of keys, far beyond the caches,
+  /// is streamed, not probed at random), and nothing is allocated. A table left mostly empty
+  /// is then shrunk.
   template <typename Keep>
   void retain(const VoxelKey& reference, Keep&& keep) {
     const auto kept_key = [&](std::uint64_t key) {
@@ -11064,19 +11068,27 @@ class PackedVoxelSet {
           wrapped_offset(static_cast<std::uint32_t>(key >> kBits) & kMask, reference.y),
           wrapped_offset(static_cast<std::uint32_t>(key) & kMask, reference.z));
     };
-    std::size_t forgotten = 0;
-    for (const std::uint64_t key : slots_)
-      if (key != kEmpty && !kept_key(key)) ++forgotten;
-    if (forgotten == 0) return;
-    if (kEraseInPlaceShare * forgotten <= size_) {
-      std::vector<std::uint64_t> doomed;
-      doomed.reserve(forgotten);
-      for (const std::uint64_t key : slots_)
-        if (key != kEmpty && !kept_key(key)) doomed.push_back(key);
-      for (const std::uint64_t key : doomed) erase_packed(key);
-      return;
+    const std::size_t mask = slots_.size() - 1;
+    // Start after an empty slot (the load is below 1): no probe run then wraps past the start,
+    // and every key's home lies in the part already passed.
+    std::size_t start = 0;
+    while (slots_[start] != kEmpty) ++start;
+    bool moving = false;
+    for (std::size_t k = 1; k <= mask; ++k) {
+      const std::size_t i = (start + k) & mask;
+      const std::uint64_t key = slots_[i];
+      if (key == kEmpty) continue;
+      if (!kept_key(key)) {
+        slots_[i] = kEmpty;
+        --size_;
+        moving = true;
+      } else if (moving) {
+        slots_[i] = kEmpty;
+        --size_;
+        place(key);
+      }
     }
-    rebuild_keeping(kept_key);
+    if (40 * size_ < 7 * slots_.size() && slots_.size() > 16) rehash(capacity_for(size_));
   }
 
   std::size_t size() const { return size_; }
@@ -11084,10 +11096,6 @@ class PackedVoxelSet {
 
  private:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  ///< never a packed key (63 bits)
-  /// retain() erases keys one by one while they are at most 1/8 of the set: each erase is a
-  /// cache miss and a short shift, a rebuild re-places every kept key.
-  static constexpr std::size_t kEraseInPlaceShare = 8;
-
   bool erase_packed(std::uint64_t key) {
     std::size_t hole = locate(key);
     if (slots_[hole] == kEmpty) return false;
@@ -11106,18 +11114,11 @@ class PackedVoxelSet {
     return true;
   }
 
-  template <typename KeptKey>
-  void rebuild_keeping(KeptKey&& kept_key) {
-    LargeVector<std::uint64_t> old;
-    old.swap(slots_);
-    std::size_t kept = 0;
-    for (const std::uint64_t key : old)
-      if (key != kEmpty && kept_key(key)) old[kept++] = key;  // in place: kept <= slot read
+  /// The smallest table that holds n keys at a load of at most 0.7.
+  static std::size_t capacity_for(std::size_t n) {
     std::size_t capacity = 16;
-    while (10 * kept > 7 * capacity) capacity *= 2;
-    slots_.assign(capacity, kEmpty);
-    size_ = 0;
-    for (std::size_t i = 0; i < kept; ++i) place(old[i]);
+    while (10 * n > 7 * capacity) capacity *= 2;
+    return capacity;
   }
 
   std::size_t home(std::uint64_t key) const {
@@ -11158,7 +11159,11 @@ namespace dlivo::map {
 struct ColoredMapSettings {
   double voxel_size = 0.02;          ///< one output point per voxel of this edge [m]
   double forget_radius = 100.0;      ///< voxels farther than this from the sensor are forgotten [m]
-  std::size_t sweep_every = 200000;  ///< insertions between two forgetting sweeps
+  std::size_t sweep_every = 200000;  ///< insertions between two forgetting sweeps, at least
+  /// insertions between two sweeps, at least this share of the voxels held: a sweep passes over
+  /// the whole index, so its cost stays proportional to the insertions since the last one
+  /// (with a fixed count, a grown map would pay more per insertion) [].
+  double sweep_share = 0.25;
 };
 
 struct ColoredPoint {
@@ -11179,12 +11184,16 @@ class ColoredMap {
   explicit ColoredMap(const ColoredMapSettings& settings = {})
       : settings_(settings), inv_voxel_(1.0 / settings.voxel_size) {
     DLIVO_ENSURE(settings.voxel_size > 0, "colored map: voxel_size must be positive");
+    DLIVO_ENSURE(settings.sweep_share >= 0, "colored map: sweep_share must be non-negative");
   }
 
   /// True when `p` opens a new voxel (the caller then writes the point out).
   bool try_insert(const Eigen::Vector3f& p) {
     const bool inserted = occupied_.insert(voxel_key(p, inv_voxel_));
-    if (inserted && ++since_sweep_ >= settings_.sweep_every) due_sweep_ = true;
+    if (inserted && ++since_sweep_ >= settings_.sweep_every &&
+        static_cast<double>(since_sweep_) >=
+            settings_.sweep_share * static_cast<double>(occupied_.size()))
+      due_sweep_ = true;
     return inserted;
   }
 
@@ -11199,11 +11208,13 @@ class ColoredMap {
     if (!due_sweep_) return;
     due_sweep_ = false;
     since_sweep_ = 0;
+    // Offsets are below 2^21 per axis, so the squared distance is an exact integer: comparing
+    // it with floor(r^2) decides as the real-valued comparison would, in integer arithmetic.
     const double r_vox = settings_.forget_radius * inv_voxel_;
-    const double r2 = r_vox * r_vox;
+    const auto r2 = static_cast<std::int64_t>(std::floor(std::min(r_vox * r_vox, 1e18)));
     occupied_.retain(voxel_key(sensor, inv_voxel_),
                      [r2](std::int32_t dx, std::int32_t dy, std::int32_t dz) {
-                       const double x = dx, y = dy, z = dz;
+                       const std::int64_t x = dx, y = dy, z = dz;
                        return x * x + y * y + z * z <= r2;
                      });
   }

@@ -57,8 +57,9 @@ TEST_CASE("retain keeps the keys near a reference, also across the wrap") {
 }
 
 TEST_CASE("retain equals std::set filtering whether it forgets none, a few or most keys") {
-  // Three radii take retain's three paths: the table left as it is, keys erased where they
-  // lie, the table rebuilt. Each must leave exactly the reference's keys.
+  // Three radii: nothing forgotten (the table left as it is), a few keys forgotten (the keys
+  // after the first of them placed again), most forgotten (the table then shrunk). Each must
+  // leave exactly the reference's keys.
   for (const std::int64_t radius : {1000, 56, 20}) {
     CAPTURE(radius);
     std::mt19937 rng(11);
@@ -110,4 +111,73 @@ TEST_CASE(
   CHECK(map.try_insert({9.0f, 0.0f, 0.0f}));
   CHECK_FALSE(map.try_insert({3.01f, 0.0f, 0.0f}));
   CHECK(map.memory_bytes() >= 8 * map.voxels_in_memory());
+}
+
+TEST_CASE("the coloured map sweeps once the insertions reach a share of its voxels") {
+  dlivo::map::ColoredMapSettings s;
+  s.voxel_size = 0.1;
+  s.forget_radius = 5.0;
+  s.sweep_every = 1;
+  s.sweep_share = 0.5;
+  dlivo::map::ColoredMap map(s);
+  for (int i = 0; i < 8; ++i) CHECK(map.try_insert({0.05f + 0.1f * static_cast<float>(i), 0, 0}));
+  map.maintain({0.0f, 0.0f, 0.0f});  // due since the first insertion: forgets nothing
+  CHECK(map.voxels_in_memory() == 8);
+  const auto far = [](int i) {
+    return Eigen::Vector3f(9.05f, 0.05f + 0.1f * static_cast<float>(i), 0);
+  };
+  CHECK(map.try_insert(far(0)));  // 1 insertion, 9 voxels: not due
+  map.maintain({0.0f, 0.0f, 0.0f});
+  CHECK(map.voxels_in_memory() == 9);
+  for (int i = 1; i < 7; ++i) CHECK(map.try_insert(far(i)));  // 7 insertions, 15 voxels
+  map.maintain({0.0f, 0.0f, 0.0f});
+  CHECK(map.voxels_in_memory() == 15);
+  CHECK(map.try_insert(far(7)));  // 8 insertions, 16 voxels: due
+  map.maintain({0.0f, 0.0f, 0.0f});
+  CHECK(map.voxels_in_memory() == 8);
+}
+
+TEST_CASE("the coloured map keeps a voxel exactly at the forget radius") {
+  dlivo::map::ColoredMapSettings s;
+  s.voxel_size = 0.1;
+  s.forget_radius = 5.0;  // 50 voxels: offset (30, 40, 0) lies on it
+  s.sweep_every = 1;
+  dlivo::map::ColoredMap map(s);
+  CHECK(map.try_insert({3.05f, 4.05f, 0.05f}));  // voxel (30, 40, 0)
+  CHECK(map.try_insert({3.05f, 4.05f, 0.15f}));  // voxel (30, 40, 1): just beyond
+  map.maintain({0.05f, 0.05f, 0.05f});           // voxel (0, 0, 0)
+  CHECK(map.voxels_in_memory() == 1);
+  CHECK_FALSE(map.try_insert({3.01f, 4.01f, 0.01f}));  // (30, 40, 0) still held
+  CHECK(map.try_insert({3.01f, 4.01f, 0.11f}));        // (30, 40, 1) was forgotten
+}
+
+TEST_CASE("retain equals std::set filtering on many small, crowded tables") {
+  // Small tables near their load limit: probe runs often wrap past the table's end, the case
+  // the in-place pass must start after an empty slot for.
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> coord(-6, 6);
+  for (int trial = 0; trial < 300; ++trial) {
+    CAPTURE(trial);
+    PackedVoxelSet set;
+    std::set<std::tuple<int, int, int>> reference;
+    const int n = 5 + trial % 60;
+    for (int i = 0; i < n; ++i) {
+      const VoxelKey k{coord(rng), coord(rng), coord(rng)};
+      set.insert(k);
+      reference.insert(as_tuple(k));
+    }
+    const VoxelKey centre{coord(rng), coord(rng), coord(rng)};
+    const std::int64_t r2 = trial % 7 * 12;
+    const auto near = [&](std::int64_t dx, std::int64_t dy, std::int64_t dz) {
+      return dx * dx + dy * dy + dz * dz <= r2;
+    };
+    set.retain(centre, near);
+    std::size_t kept = 0;
+    for (const auto& [x, y, z] : reference) {
+      const bool keep = near(x - centre.x, y - centre.y, z - centre.z);
+      REQUIRE(set.contains({x, y, z}) == keep);
+      kept += keep ? 1 : 0;
+    }
+    REQUIRE(set.size() == kept);
+  }
 }

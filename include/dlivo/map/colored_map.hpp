@@ -3,7 +3,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -17,7 +19,11 @@ namespace dlivo::map {
 struct ColoredMapSettings {
   double voxel_size = 0.02;          ///< one output point per voxel of this edge [m]
   double forget_radius = 100.0;      ///< voxels farther than this from the sensor are forgotten [m]
-  std::size_t sweep_every = 200000;  ///< insertions between two forgetting sweeps
+  std::size_t sweep_every = 200000;  ///< insertions between two forgetting sweeps, at least
+  /// insertions between two sweeps, at least this share of the voxels held: a sweep passes over
+  /// the whole index, so its cost stays proportional to the insertions since the last one
+  /// (with a fixed count, a grown map would pay more per insertion) [].
+  double sweep_share = 0.25;
 };
 
 struct ColoredPoint {
@@ -38,12 +44,16 @@ class ColoredMap {
   explicit ColoredMap(const ColoredMapSettings& settings = {})
       : settings_(settings), inv_voxel_(1.0 / settings.voxel_size) {
     DLIVO_ENSURE(settings.voxel_size > 0, "colored map: voxel_size must be positive");
+    DLIVO_ENSURE(settings.sweep_share >= 0, "colored map: sweep_share must be non-negative");
   }
 
   /// True when `p` opens a new voxel (the caller then writes the point out).
   bool try_insert(const Eigen::Vector3f& p) {
     const bool inserted = occupied_.insert(voxel_key(p, inv_voxel_));
-    if (inserted && ++since_sweep_ >= settings_.sweep_every) due_sweep_ = true;
+    if (inserted && ++since_sweep_ >= settings_.sweep_every &&
+        static_cast<double>(since_sweep_) >=
+            settings_.sweep_share * static_cast<double>(occupied_.size()))
+      due_sweep_ = true;
     return inserted;
   }
 
@@ -58,11 +68,13 @@ class ColoredMap {
     if (!due_sweep_) return;
     due_sweep_ = false;
     since_sweep_ = 0;
+    // Offsets are below 2^21 per axis, so the squared distance is an exact integer: comparing
+    // it with floor(r^2) decides as the real-valued comparison would, in integer arithmetic.
     const double r_vox = settings_.forget_radius * inv_voxel_;
-    const double r2 = r_vox * r_vox;
+    const auto r2 = static_cast<std::int64_t>(std::floor(std::min(r_vox * r_vox, 1e18)));
     occupied_.retain(voxel_key(sensor, inv_voxel_),
                      [r2](std::int32_t dx, std::int32_t dy, std::int32_t dz) {
-                       const double x = dx, y = dy, z = dz;
+                       const std::int64_t x = dx, y = dy, z = dz;
                        return x * x + y * y + z * z <= r2;
                      });
   }
