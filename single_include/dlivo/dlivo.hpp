@@ -11184,6 +11184,7 @@ class ColoredMap {
   explicit ColoredMap(const ColoredMapSettings& settings = {})
       : settings_(settings), inv_voxel_(1.0 / settings.voxel_size) {
     DLIVO_ENSURE(settings.voxel_size > 0, "colored map: voxel_size must be positive");
+    DLIVO_ENSURE(settings.forget_radius > 0, "colored map: forget_radius must be positive");
     DLIVO_ENSURE(settings.sweep_share >= 0, "colored map: sweep_share must be non-negative");
   }
 

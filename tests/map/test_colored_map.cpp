@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 #include <dlivo/map/colored_map.hpp>
 
+#include <cmath>
 #include <random>
 #include <set>
 #include <tuple>
@@ -180,4 +181,15 @@ TEST_CASE("retain equals std::set filtering on many small, crowded tables") {
     }
     REQUIRE(set.size() == kept);
   }
+}
+
+TEST_CASE("the coloured map rejects settings it cannot sweep with") {
+  dlivo::map::ColoredMapSettings s;
+  s.forget_radius = std::nan("");
+  CHECK_THROWS_AS(dlivo::map::ColoredMap{s}, dlivo::Error);
+  s.forget_radius = 0.0;
+  CHECK_THROWS_AS(dlivo::map::ColoredMap{s}, dlivo::Error);
+  s.forget_radius = 100.0;
+  s.sweep_share = -0.1;
+  CHECK_THROWS_AS(dlivo::map::ColoredMap{s}, dlivo::Error);
 }
