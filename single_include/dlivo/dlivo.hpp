@@ -13852,21 +13852,17 @@ class VisibilityFilter {
  public:
   using Settings = VisibilityFilterSettings;
 
-  // The image is built at the settings' resolution at once: the default one is finer, and
-  // allocating it first would fault in pages that are never used.
-  explicit VisibilityFilter(const Settings& s = {}) : image_(s.image) { configure(s); }
+  // The image is built at the settings' resolution at once, and only once: the default one
+  // is finer, and allocating it first would fault in pages that are never used.
+  explicit VisibilityFilter(const Settings& s = {}) : image_(s.image) {
+    check(s);
+    adopt(s);
+  }
 
   void configure(const Settings& s) {
-    DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
-                 "visibility filter: hold_frames and min_seen_through must be at least 1");
-    DLIVO_ENSURE(s.keep_unseen || s.early_accept >= 1,
-                 "visibility filter: keep_unseen off needs early_accept of at least 1");
-    DLIVO_ENSURE(s.margin_absolute >= 0.0 && s.margin_relative >= 0.0 && s.seen_absolute >= 0.0 &&
-                     s.seen_relative >= 0.0 && s.max_range > 0.0,
-                 "visibility filter: margins must be non-negative, max_range positive");
-    settings_ = s;
+    check(s);
     image_.configure(s.image);
-    clear();
+    adopt(s);
   }
   const Settings& settings() const { return settings_; }
 
@@ -13923,6 +13919,21 @@ class VisibilityFilter {
   const RangeImage& range_image() const { return image_; }
 
  private:
+  static void check(const Settings& s) {
+    DLIVO_ENSURE(s.hold_frames >= 1 && s.min_seen_through >= 1,
+                 "visibility filter: hold_frames and min_seen_through must be at least 1");
+    DLIVO_ENSURE(s.keep_unseen || s.early_accept >= 1,
+                 "visibility filter: keep_unseen off needs early_accept of at least 1");
+    DLIVO_ENSURE(s.margin_absolute >= 0.0 && s.margin_relative >= 0.0 && s.seen_absolute >= 0.0 &&
+                     s.seen_relative >= 0.0 && s.max_range > 0.0,
+                 "visibility filter: margins must be non-negative, max_range positive");
+  }
+
+  void adopt(const Settings& s) {
+    settings_ = s;
+    clear();
+  }
+
   struct Entry {
     Item item;
     Eigen::Vector3f p;

@@ -27,9 +27,9 @@ std::string thp_setting(const std::string& name) {
              : line.substr(open + 1, close - open - 1);
 }
 
-/// AnonHugePages [kB] of the mapping that holds address a, from /proc/self/smaps; -1 if the
-/// file or the mapping is not found.
-long huge_kib_of_mapping(std::uintptr_t a) {
+/// The rest of the line `field` (e.g. "AnonHugePages:") of the mapping that holds address a,
+/// from /proc/self/smaps; "" if the file, the mapping or the field is not found.
+std::string smaps_field_of_mapping(std::uintptr_t a, const std::string& field) {
   std::ifstream in("/proc/self/smaps");
   std::string line;
   bool inside = false;
@@ -41,9 +41,24 @@ long huge_kib_of_mapping(std::uintptr_t a) {
       inside = lo <= a && a < hi;
       continue;
     }
-    if (inside && line.rfind("AnonHugePages:", 0) == 0) return std::stol(line.substr(14));
+    if (inside && line.rfind(field, 0) == 0) return line.substr(field.size());
   }
-  return -1;
+  return {};
+}
+
+/// AnonHugePages [kB] of the mapping that holds address a; -1 if not found.
+long huge_kib_of_mapping(std::uintptr_t a) {
+  const std::string kib = smaps_field_of_mapping(a, "AnonHugePages:");
+  return kib.empty() ? -1 : std::stol(kib);
+}
+
+/// Whether the mapping that holds address a was advised for huge pages ("hg" in VmFlags).
+bool advised_for_huge_pages(std::uintptr_t a) {
+  std::istringstream flags(smaps_field_of_mapping(a, "VmFlags:"));
+  std::string flag;
+  while (flags >> flag)
+    if (flag == "hg") return true;
+  return false;
 }
 
 }  // namespace
@@ -69,6 +84,12 @@ TEST_CASE("LargeTableAllocator serves small and large vectors like std::allocato
 TEST_CASE("a large table is backed by huge pages where the kernel grants them on request") {
 #if defined(__linux__) && defined(__x86_64__)
   const std::string enabled = thp_setting("enabled");
+  if (!enabled.empty()) {
+    // Whatever the kernel's policy, a kernel with transparent huge pages records the advice
+    // on the mapping: this holds on every such machine, granted pages or not.
+    dlivo::LargeVector<std::uint64_t> advised(1u << 20, 1u);  // 8 MiB
+    CHECK(advised_for_huge_pages(address_of(advised.data())));
+  }
   const std::string defrag = thp_setting("defrag");
   // Only where a madvised region gets huge pages at its first touch (direct compaction): a
   // kernel that defers or never does so gives no guarantee to check.

@@ -12,8 +12,25 @@ using dlivo::VoxelKey;
 using dlivo::map::detail::PackedVoxelSet;
 
 namespace {
+using KeySet = std::set<std::tuple<int, int, int>>;
+
 std::tuple<int, int, int> as_tuple(const VoxelKey& k) {
   return {k.x, k.y, k.z};
+}
+
+// How far a retained set is from std::set filtering of its keys: the number of keys whose
+// presence disagrees with `near`, plus one if the sizes differ. Zero means retain was exact.
+template <typename Near>
+std::size_t retain_mismatches(const PackedVoxelSet& set, const KeySet& reference,
+                              const VoxelKey& centre, const Near& near) {
+  std::size_t kept = 0;
+  std::size_t mismatches = 0;
+  for (const auto& [x, y, z] : reference) {
+    const bool keep = near(x - centre.x, y - centre.y, z - centre.z);
+    mismatches += set.contains({x, y, z}) == keep ? 0 : 1;
+    kept += keep ? 1 : 0;
+  }
+  return mismatches + (set.size() == kept ? 0 : 1);
 }
 }  // namespace
 
@@ -21,7 +38,7 @@ TEST_CASE("the packed voxel set behaves as a std::set of keys under random inser
   std::mt19937 rng(7);
   std::uniform_int_distribution<int> coord(-60, 60);
   PackedVoxelSet set;
-  std::set<std::tuple<int, int, int>> reference;
+  KeySet reference;
   for (int step = 0; step < 200000; ++step) {
     const VoxelKey k{coord(rng), coord(rng), coord(rng) / 4};
     const int op = static_cast<int>(rng() % 4);
@@ -66,7 +83,7 @@ TEST_CASE("retain equals std::set filtering whether it forgets none, a few or mo
     std::mt19937 rng(11);
     std::uniform_int_distribution<int> coord(-40, 40);
     PackedVoxelSet set;
-    std::set<std::tuple<int, int, int>> reference;
+    KeySet reference;
     for (int i = 0; i < 20000; ++i) {
       const VoxelKey k{coord(rng), coord(rng), coord(rng)};
       set.insert(k);
@@ -78,13 +95,7 @@ TEST_CASE("retain equals std::set filtering whether it forgets none, a few or mo
       return dx * dx + dy * dy + dz * dz <= radius * radius;
     };
     set.retain(centre, near);
-    std::size_t kept = 0;
-    for (const auto& [x, y, z] : reference) {
-      const bool keep = near(x - centre.x, y - centre.y, z - centre.z);
-      CHECK(set.contains({x, y, z}) == keep);
-      kept += keep ? 1 : 0;
-    }
-    CHECK(set.size() == kept);
+    CHECK(retain_mismatches(set, reference, centre, near) == 0);
     if (radius == 1000) CHECK(set.memory_bytes() == bytes_before);
     if (radius == 20) CHECK(set.memory_bytes() < bytes_before);
     // The set stays usable: forgotten keys insert again, kept ones do not.
@@ -160,7 +171,7 @@ TEST_CASE("retain equals std::set filtering on many small, crowded tables") {
   for (int trial = 0; trial < 300; ++trial) {
     CAPTURE(trial);
     PackedVoxelSet set;
-    std::set<std::tuple<int, int, int>> reference;
+    KeySet reference;
     const int n = 5 + trial % 60;
     for (int i = 0; i < n; ++i) {
       const VoxelKey k{coord(rng), coord(rng), coord(rng)};
@@ -173,13 +184,7 @@ TEST_CASE("retain equals std::set filtering on many small, crowded tables") {
       return dx * dx + dy * dy + dz * dz <= r2;
     };
     set.retain(centre, near);
-    std::size_t kept = 0;
-    for (const auto& [x, y, z] : reference) {
-      const bool keep = near(x - centre.x, y - centre.y, z - centre.z);
-      REQUIRE(set.contains({x, y, z}) == keep);
-      kept += keep ? 1 : 0;
-    }
-    REQUIRE(set.size() == kept);
+    REQUIRE(retain_mismatches(set, reference, centre, near) == 0);
   }
 }
 
