@@ -15,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -61,6 +62,11 @@ namespace detail {
 /// points of its bin, or k nearer points in all, forever after (an arrival that displaces
 /// one of those is itself nearer). Insertion shifts at most k entries; there is no buffer to
 /// reduce and nothing to sort at the end.
+///
+/// The sorted array holds one 64-bit key per entry: the squared distance's bits (a
+/// non-negative float orders as its bit pattern does), its bin slot and the slot of its point
+/// in an unordered side array. A shift then moves 8 bytes, not the point (an insertion shifts
+/// about six entries, and a query inserts some thirty points).
 class GreedySelection {
  public:
   static constexpr int kBinSlots = 128;  ///< bins -64 .. 63 relative to the query time
@@ -74,6 +80,8 @@ class GreedySelection {
     t_query_ = t_query;
     inv_bin_width_ = 1.0f / params.bin_width;
     size_ = 0;
+    unused_ = 0;
+    free_ = 0;
     bound2_ = params.max_radius * params.max_radius;
   }
 
@@ -87,34 +95,41 @@ class GreedySelection {
     if (!(d2 < full_bound_[b])) return;
     if (count_[b] == cap_) {
       int j = size_ - 1;
-      while (bin_[j] != b) --j;
-      for (int i = j; i + 1 < size_; ++i) move(i + 1, i);
+      while (bin_of(key_[j]) != b) --j;
+      release_point(key_[j]);
+      for (int i = j; i + 1 < size_; ++i) key_[i] = key_[i + 1];
       --size_;
       --count_[b];
     }
+    const std::uint32_t bits = bits_of(d2);
     int i = size_;
-    for (; i > 0 && d2_[i - 1] > d2; --i) move(i - 1, i);
-    d2_[i] = d2;
-    pts_[i] = p;
-    bin_[i] = static_cast<std::uint8_t>(b);
+    for (; i > 0 && static_cast<std::uint32_t>(key_[i - 1] >> 32) > bits; --i)
+      key_[i] = key_[i - 1];
+    const int point = take_point();
+    pts_[point] = p;
+    key_[i] = std::uint64_t{bits} << 32 | static_cast<std::uint32_t>(b) << 8 |
+              static_cast<std::uint32_t>(point);
     ++size_;
     if (++count_[b] == cap_) update_full_bound(b);
     if (size_ > k_) {
       --size_;
-      const int dropped = bin_[size_];
+      const int dropped = bin_of(key_[size_]);
+      release_point(key_[size_]);
       --count_[dropped];
       full_bound_[dropped] = kInf;
     }
-    if (size_ == k_) bound2_ = d2_[k_ - 1];
+    if (size_ == k_) bound2_ = d2_of(key_[k_ - 1]);
   }
 
   /// Write the selection to out, sorted by distance; returns its size and clears the bin
   /// counters for the next query.
   int finish(TimedNeighbor* out) {
     for (int i = 0; i < size_; ++i) {
-      out[i] = {pts_[i].x, pts_[i].y, pts_[i].z, pts_[i].t, d2_[i]};
-      count_[bin_[i]] = 0;
-      full_bound_[bin_[i]] = kInf;
+      const TimedPoint& p = pts_[point_of(key_[i])];
+      out[i] = {p.x, p.y, p.z, p.t, d2_of(key_[i])};
+      const int b = bin_of(key_[i]);
+      count_[b] = 0;
+      full_bound_[b] = kInf;
     }
     return size_;
   }
@@ -124,17 +139,33 @@ class GreedySelection {
     const int b = temporal_bin(t, t_query_, inv_bin_width_) + kBinSlots / 2;
     return b < 0 ? 0 : (b >= kBinSlots ? kBinSlots - 1 : b);
   }
-  /// The farthest entry of full bin b: what a new point of that bin must beat.
-  void update_full_bound(int b) {
-    float worst = 0.0f;
-    for (int i = 0; i < size_; ++i)
-      if (bin_[i] == b) worst = std::max(worst, d2_[i]);
-    full_bound_[b] = worst;
+  static std::uint32_t bits_of(float d2) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &d2, sizeof bits);
+    return bits;
   }
-  void move(int from, int to) {
-    d2_[to] = d2_[from];
-    pts_[to] = pts_[from];
-    bin_[to] = bin_[from];
+  static float d2_of(std::uint64_t key) {
+    const auto bits = static_cast<std::uint32_t>(key >> 32);
+    float d2;
+    std::memcpy(&d2, &bits, sizeof d2);
+    return d2;
+  }
+  static int bin_of(std::uint64_t key) { return static_cast<int>((key >> 8) & 0xffu); }
+  static int point_of(std::uint64_t key) { return static_cast<int>(key & 0xffu); }
+
+  /// A free place in the side array: one given back by an evicted entry, else a new one (at
+  /// most k + 1 are ever in use at once).
+  int take_point() { return free_ > 0 ? free_list_[--free_] : unused_++; }
+  void release_point(std::uint64_t key) {
+    free_list_[free_++] = static_cast<std::uint8_t>(point_of(key));
+  }
+
+  /// The farthest entry of full bin b: what a new point of that bin must beat (the array is
+  /// sorted, so it is the bin's last entry).
+  void update_full_bound(int b) {
+    int i = size_ - 1;
+    while (bin_of(key_[i]) != b) --i;
+    full_bound_[b] = d2_of(key_[i]);
   }
 
   int k_ = 0;
@@ -142,11 +173,13 @@ class GreedySelection {
   float t_query_ = 0;
   float inv_bin_width_ = 10;
   int size_ = 0;
+  int unused_ = 0;  ///< side-array places never used in this query
+  int free_ = 0;    ///< places given back, in free_list_
   float bound2_ = 0;
-  float d2_[kCapacity + 1];
-  TimedPoint pts_[kCapacity + 1];
-  std::uint8_t bin_[kCapacity + 1];  ///< bin slot of each entry
-  int count_[kBinSlots] = {};        ///< entries per bin slot; zero between queries
+  std::uint64_t key_[kCapacity + 1];  ///< sorted: d2 bits << 32 | bin slot << 8 | point
+  TimedPoint pts_[kCapacity + 2];     ///< unordered; a key's low byte indexes it
+  std::uint8_t free_list_[kCapacity + 2];
+  int count_[kBinSlots] = {};  ///< entries per bin slot; zero between queries
   static constexpr float kInf = std::numeric_limits<float>::infinity();
   float full_bound_[kBinSlots];  ///< farthest entry of each full bin, +inf for the others
 };
