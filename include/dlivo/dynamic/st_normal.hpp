@@ -85,12 +85,15 @@ Eigen::Matrix<Scalar, 4, 4> st_covariance(const search::TimedNeighbor* nb, int n
                time_scale * Scalar(nb[i].t - t_query));
   }
   mean /= Scalar(n);
+  // The lower triangle, summed in fixed-size loops: Eigen's rankUpdate goes through its
+  // dynamic-size kernel, a call and four variable-length columns per neighbour.
   Eigen::Matrix<Scalar, 4, 4> c = Eigen::Matrix<Scalar, 4, 4>::Zero();
   for (int i = 0; i < n; ++i) {
     const V4 d = V4(Scalar(nb[i].x - q.x()), Scalar(nb[i].y - q.y()), Scalar(nb[i].z - q.z()),
                     time_scale * Scalar(nb[i].t - t_query)) -
                  mean;
-    c.template selfadjointView<Eigen::Lower>().rankUpdate(d);
+    for (int col = 0; col < 4; ++col)
+      for (int row = col; row < 4; ++row) c(row, col) += d(col) * d(row);
   }
   c = c.template selfadjointView<Eigen::Lower>();
   return c / Scalar(n);
