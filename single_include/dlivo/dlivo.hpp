@@ -2879,7 +2879,7 @@ inline SymEigen4<Scalar> sym_eigen4(const Eigen::Matrix<Scalar, 4, 4>& m) {
 
 
 #if defined(__SSE2__)
-#include <xmmintrin.h>
+#include <emmintrin.h>
 #endif
 
 namespace dlivo::search {
@@ -2943,9 +2943,17 @@ class GreedySelection {
   /// Squared distance a new point must beat to change the selection.
   float bound2() const { return bound2_; }
 
+  float t_query() const { return t_query_; }
+  float inv_bin_width() const { return inv_bin_width_; }
+
   /// Offer a point at squared distance d2 < bound2().
   void offer(const TimedPoint& p, float d2) {
-    const int b = slot_of(p.t);
+    offer_in_bin(p, d2, temporal_bin(p.t, t_query_, inv_bin_width_));
+  }
+
+  /// offer() with the point's temporal bin already known (computed four at a time).
+  void offer_in_bin(const TimedPoint& p, float d2, int bin) {
+    const int b = slot_of_bin(bin);
     // A full bin takes the point only in place of its farthest entry, if nearer than it.
     if (!(d2 < full_bound_[b])) return;
     if (count_[b] == cap_) {
@@ -2990,8 +2998,8 @@ class GreedySelection {
   }
 
  private:
-  int slot_of(float t) const {
-    const int b = temporal_bin(t, t_query_, inv_bin_width_) + kBinSlots / 2;
+  static int slot_of_bin(int bin) {
+    const int b = bin + kBinSlots / 2;
     return b < 0 ? 0 : (b >= kBinSlots ? kBinSlots - 1 : b);
   }
   static std::uint32_t bits_of(float d2) {
@@ -3066,10 +3074,20 @@ inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vecto
     const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c));
     int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(sel.bound2())));
     if (mask == 0) continue;
+    // The four temporal bins as temporal_bin() computes them (the same operations in the
+    // same order; d holds the times, the query's t lane being 0): off the insertion's path.
+    const __m128 x = _mm_add_ps(
+        _mm_mul_ps(_mm_sub_ps(d, _mm_set1_ps(sel.t_query())), _mm_set1_ps(sel.inv_bin_width())),
+        _mm_set1_ps(0.5f));
+    const __m128i truncated = _mm_cvttps_epi32(x);
+    const __m128 below = _mm_cmplt_ps(x, _mm_cvtepi32_ps(truncated));  // all ones: -1
     alignas(16) float dist[4];
+    alignas(16) std::int32_t bins[4];
     _mm_store_ps(dist, d2);
+    _mm_store_si128(reinterpret_cast<__m128i*>(bins),
+                    _mm_add_epi32(truncated, _mm_castps_si128(below)));
     for (int j = 0; j < 4; ++j)
-      if ((mask >> j) & 1 && dist[j] < sel.bound2()) sel.offer(pts[i + j], dist[j]);
+      if ((mask >> j) & 1 && dist[j] < sel.bound2()) sel.offer_in_bin(pts[i + j], dist[j], bins[j]);
   }
 #endif
   for (; i < n; ++i) {
