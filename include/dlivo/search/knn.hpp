@@ -203,6 +203,17 @@ struct ShellVoxel {
   VoxelKey key;
 };
 
+/// Index of the lowest set bit of a non-zero 4-bit mask.
+inline int lowest_set_bit(int mask) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctz(static_cast<unsigned>(mask));
+#else
+  int j = 0;
+  while (((mask >> j) & 1) == 0) ++j;
+  return j;
+#endif
+}
+
 /// Offer pts[0..n) to the selection: distances are computed four at a time (SSE2 where
 /// available), and only the points that beat the bound reach the selection.
 inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vector3f& q,
@@ -231,8 +242,10 @@ inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vecto
     _mm_store_ps(dist, d2);
     _mm_store_si128(reinterpret_cast<__m128i*>(bins),
                     _mm_add_epi32(truncated, _mm_castps_si128(below)));
-    for (int j = 0; j < 4; ++j)
-      if ((mask >> j) & 1 && dist[j] < sel.bound2()) sel.offer_in_bin(pts[i + j], dist[j], bins[j]);
+    for (; mask != 0; mask &= mask - 1) {  // the lanes that beat the bound, in order
+      const int j = lowest_set_bit(mask);
+      if (dist[j] < sel.bound2()) sel.offer_in_bin(pts[i + j], dist[j], bins[j]);
+    }
   }
 #endif
   for (; i < n; ++i) {
