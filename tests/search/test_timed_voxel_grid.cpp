@@ -27,6 +27,19 @@ std::vector<std::tuple<float, float, float, float>> sorted_reference(
   std::sort(out.begin(), out.end());
   return out;
 }
+
+// Whether every coarse block's mask marks exactly its voxels that hold points, over the keys
+// of the box [lo, hi]^3 (the search skips a voxel whose bit is clear without looking it up).
+bool block_masks_match(const TimedVoxelGrid& g, int lo, int hi) {
+  for (int z = lo; z <= hi; ++z)
+    for (int y = lo; y <= hi; ++y)
+      for (int x = lo; x <= hi; ++x) {
+        const dlivo::VoxelKey k{x, y, z};
+        const bool marked = (g.block_mask(k) & TimedVoxelGrid::bit_in_block(k)) != 0;
+        if (marked != (g.voxel_count(k) > 0)) return false;
+      }
+  return true;
+}
 }  // namespace
 
 TEST_CASE("timed voxel grid holds exactly the live batches under push, expire and retract") {
@@ -64,12 +77,17 @@ TEST_CASE("timed voxel grid holds exactly the live batches under push, expire an
     std::size_t n = 0;
     for (const auto& b : live) n += b.size();
     REQUIRE(grid.num_points() == n);
-    if (step % 20 == 0) REQUIRE(sorted_contents(grid) == sorted_reference(live));
+    if (step % 20 == 0) {
+      REQUIRE(sorted_contents(grid) == sorted_reference(live));
+      REQUIRE(block_masks_match(grid, -7, 6));  // points lie in voxels -5 .. 4
+    }
   }
+  CHECK(block_masks_match(grid, -7, 6));
   CHECK(sorted_contents(grid) == sorted_reference(live));
   grid.clear();
   CHECK(grid.num_points() == 0);
   CHECK(grid.num_voxels() == 0);
+  CHECK(grid.block_mask({0, 0, 0}) == 0u);
 }
 
 TEST_CASE("timed voxel grid keeps points of a voxel in insertion order and shifts times") {

@@ -310,18 +310,19 @@ inline int TimedKnnSearch::operator()(const TimedVoxelGrid& grid, const Eigen::V
     if (d < 0) return lo[a] - static_cast<float>(d + 1) * s;
     return 0.0f;
   };
-  // Beyond the first block, look at a voxel only if its coarse block holds anything (one
-  // cached lookup serves up to four consecutive voxels), so sparse space costs little.
+  // Beyond the first block, look up a voxel only if its coarse block's mask says it holds
+  // points (one cached lookup serves up to four consecutive voxels): empty voxels, most of
+  // those a search passes, cost no probe of the index.
   VoxelKey last_coarse{std::numeric_limits<std::int32_t>::min(), 0, 0};
-  bool last_occupied = false;
+  std::uint64_t last_mask = 0;
   auto visit_offset = [&](int dx, int dy, int dz) {
     const VoxelKey key{c.x + dx, c.y + dy, c.z + dz};
     const VoxelKey coarse = TimedVoxelGrid::coarse_of(key);
     if (coarse != last_coarse) {
       last_coarse = coarse;
-      last_occupied = grid.block_occupied(key);
+      last_mask = grid.block_mask(key);
     }
-    if (!last_occupied) return;
+    if ((last_mask & TimedVoxelGrid::bit_in_block(key)) == 0) return;  // an empty voxel
     if (const auto* v = grid.find(key)) detail::visit(grid, *v, q, sel);
   };
 

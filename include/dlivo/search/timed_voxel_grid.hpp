@@ -92,7 +92,7 @@ class TimedVoxelGrid {
       std::size_t e = s + 1;
       while (e < n && items[e].code == items[s].code) ++e;
       auto [slot, created] = index_.try_emplace(key, VoxelRecord{});
-      if (created) ++*coarse_.try_emplace(coarse_of(key), 0u).first;
+      if (created) *coarse_.try_emplace(coarse_of(key), 0u).first |= bit_in_block(key);
       VoxelRecord& v = *slot;
       reserve_in(v, v.size + static_cast<std::uint32_t>(e - s));
       const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
@@ -152,10 +152,20 @@ class TimedVoxelGrid {
     });
   }
 
-  /// Whether the coarse block holding voxel `key` (4 x 4 x 4 voxels) holds any point: lets a
-  /// search through sparse space skip 64 voxel lookups with one.
-  bool block_occupied(const VoxelKey& key) const { return coarse_.find(coarse_of(key)) != nullptr; }
+  /// Which voxels of the coarse block holding voxel `key` (4 x 4 x 4 voxels) hold points, one
+  /// bit each (bit_in_block); 0 for an empty block. One lookup tells a search which of 64
+  /// voxels are worth looking up: in sparse space none, on a surface about a quarter.
+  std::uint64_t block_mask(const VoxelKey& key) const {
+    const std::uint64_t* mask = coarse_.find(coarse_of(key));
+    return mask == nullptr ? 0u : *mask;
+  }
+  /// Whether the coarse block holding voxel `key` holds any point.
+  bool block_occupied(const VoxelKey& key) const { return block_mask(key) != 0; }
   static VoxelKey coarse_of(const VoxelKey& k) { return {k.x >> 2, k.y >> 2, k.z >> 2}; }
+  /// The bit of voxel `key` in its block's mask (the key's offset inside its block).
+  static std::uint64_t bit_in_block(const VoxelKey& k) {
+    return std::uint64_t{1} << ((k.x & 3) | (k.y & 3) << 2 | (k.z & 3) << 4);
+  }
 
   /// Start fetching the index slot of voxel `key` (see VoxelHashMap::prefetch).
   void prefetch(const VoxelKey& key) const { index_.prefetch(key); }
@@ -255,14 +265,15 @@ class TimedVoxelGrid {
     deallocate(v.block, v.log2_capacity);
     index_.erase(key);
     const VoxelKey c = coarse_of(key);
-    std::uint32_t* count = coarse_.find(c);
-    if (--*count == 0) coarse_.erase(c);
+    std::uint64_t* mask = coarse_.find(c);
+    *mask &= ~bit_in_block(key);
+    if (*mask == 0) coarse_.erase(c);
   }
 
   float voxel_size_ = 0.1f;
   float inv_voxel_size_ = 10.0f;
   VoxelHashMap<VoxelRecord> index_;
-  VoxelHashMap<std::uint32_t> coarse_;  ///< non-empty voxels per coarse block
+  VoxelHashMap<std::uint64_t> coarse_;  ///< occupied voxels of each coarse block, a bit each
   LargeVector<TimedPoint> arena_;
   std::vector<std::vector<std::uint32_t>> free_;
   std::vector<Batch> batches_;
