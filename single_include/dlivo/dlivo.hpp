@@ -2932,7 +2932,7 @@ namespace detail {
 /// The sorted array holds one 64-bit key per entry: the squared distance's bits (a
 /// non-negative float orders as its bit pattern does), its bin slot and the slot of its point
 /// in an unordered side array. A shift then moves 8 bytes, not the point (an insertion shifts
-/// about six entries, and a query inserts some thirty points).
+/// four to six entries, and a query inserts some thirty points).
 class GreedySelection {
  public:
   static constexpr int kBinSlots = 128;  ///< bins -64 .. 63 relative to the query time
