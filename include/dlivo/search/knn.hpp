@@ -71,6 +71,9 @@ class GreedySelection {
  public:
   static constexpr int kBinSlots = 128;  ///< bins -64 .. 63 relative to the query time
   static constexpr int kCapacity = 64;   ///< the largest k (kMaxKnn)
+  static_assert(kBinSlots <= 256 && kCapacity + 2 <= 256,
+                "GreedySelection packs a bin slot and a point slot into one byte each of its "
+                "sort keys: kBinSlots and kCapacity + 2 must fit in 8 bits.");
 
   GreedySelection() { std::fill(full_bound_, full_bound_ + kBinSlots, kInf); }
 
@@ -221,6 +224,8 @@ inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vecto
   std::uint32_t i = 0;
 #if defined(__SSE2__)
   const __m128 qv = _mm_set_ps(0.0f, q.z(), q.y(), q.x());  // lanes x, y, z, t
+  const __m128 t_query = _mm_set1_ps(sel.t_query());
+  const __m128 inv_bin_width = _mm_set1_ps(sel.inv_bin_width());
   for (; i + 4 <= n; i += 4) {
     __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[i].x), qv);
     __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[i + 1].x), qv);
@@ -232,9 +237,8 @@ inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vecto
     if (mask == 0) continue;
     // The four temporal bins as temporal_bin() computes them (the same operations in the
     // same order; d holds the times, the query's t lane being 0): off the insertion's path.
-    const __m128 x = _mm_add_ps(
-        _mm_mul_ps(_mm_sub_ps(d, _mm_set1_ps(sel.t_query())), _mm_set1_ps(sel.inv_bin_width())),
-        _mm_set1_ps(0.5f));
+    const __m128 x =
+        _mm_add_ps(_mm_mul_ps(_mm_sub_ps(d, t_query), inv_bin_width), _mm_set1_ps(0.5f));
     const __m128i truncated = _mm_cvttps_epi32(x);
     const __m128 below = _mm_cmplt_ps(x, _mm_cvtepi32_ps(truncated));  // all ones: -1
     alignas(16) float dist[4];

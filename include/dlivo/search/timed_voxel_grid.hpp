@@ -159,8 +159,6 @@ class TimedVoxelGrid {
     const std::uint64_t* mask = coarse_.find(coarse_of(key));
     return mask == nullptr ? 0u : *mask;
   }
-  /// Whether the coarse block holding voxel `key` holds any point.
-  bool block_occupied(const VoxelKey& key) const { return block_mask(key) != 0; }
   static VoxelKey coarse_of(const VoxelKey& k) { return {k.x >> 2, k.y >> 2, k.z >> 2}; }
   /// The bit of voxel `key` in its block's mask (the key's offset inside its block).
   static std::uint64_t bit_in_block(const VoxelKey& k) {
