@@ -3,9 +3,11 @@
 // sweeps after a 20-sweep warm-up. The per-stage medians (process CPU time, from FrameStats)
 // are reported as counters [ms]: map update, delayed re-evaluation, S-T normals and
 // validation, consistency check with memory and labelling; `queries` counts full S-T
-// evaluations and `reused` the query voxels that kept a recent stable reading. The Time/CPU
-// columns are the whole classify(). The *_NoReuse runs read every query voxel at every frame:
-// the baseline of the stable-reading reuse, measured in the same run.
+// evaluations, `reused` the query voxels that kept a recent stable reading and `short_skipped`
+// the queued points not searched again as still short of neighbours. The Time/CPU columns are
+// the whole classify(). The *_NoReuse runs read every query voxel at every frame: the baseline
+// of the stable-reading reuse, measured in the same run; *_NoSkip searches every queued point
+// at every frame (skip_short_retries off), the baseline of that skip.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -81,11 +83,12 @@ double median(std::vector<double> v) {
 }
 
 void run(benchmark::State& state, const std::string& scene, bool time_delayed,
-         const std::string& motion = "fixed", bool reuse = true) {
+         const std::string& motion = "fixed", bool reuse = true, bool skip_short = true) {
   const auto& sw = sweeps(scene, motion);
   dynamic::DetectorSettings settings;
   settings.time_delayed = time_delayed;
   if (!reuse) settings.reuse.max_age = 0;
+  settings.skip_short_retries = skip_short;
   dynamic::DynamicDetector<BenchTraits> det(settings);
   std::vector<dynamic::Label> labels;
   const std::size_t warm = 20;
@@ -112,7 +115,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
     if (k % sw.size() == 0) clock += sw.back().end + 0.1;
   };
   for (; k < warm; advance()) det.classify(view(k, times), labels);
-  std::vector<double> map_ms, queue_ms, st_ms, scc_ms, total_ms, queries, reused;
+  std::vector<double> map_ms, queue_ms, st_ms, scc_ms, total_ms, queries, reused, skipped;
   std::size_t points = 0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -128,6 +131,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
     total_ms.push_back(st.total_ms);
     queries.push_back(static_cast<double>(st.queries));
     reused.push_back(static_cast<double>(st.reused));
+    skipped.push_back(static_cast<double>(st.short_skipped));
     points += v.size;
     advance();
     state.ResumeTiming();
@@ -139,6 +143,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
   state.counters["total_ms"] = median(total_ms);
   state.counters["queries"] = median(queries);
   state.counters["reused"] = median(reused);
+  state.counters["short_skipped"] = median(skipped);
   state.counters["points"] = static_cast<double>(points) / static_cast<double>(map_ms.size());
 }
 
@@ -166,6 +171,9 @@ void BM_Dynamic_Office_NoReuse(benchmark::State& s) {
 void BM_Dynamic_Office_Walk_NoReuse(benchmark::State& s) {
   run(s, "office", true, "walk", false);
 }
+void BM_Dynamic_Corridor_Walk_NoSkip(benchmark::State& s) {
+  run(s, "corridor", true, "walk", true, false);
+}
 BENCHMARK(BM_Dynamic_Office)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Corridor)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_PosterWall)->Iterations(40)->Unit(benchmark::kMillisecond);
@@ -174,6 +182,7 @@ BENCHMARK(BM_Dynamic_Office_Walk)->Iterations(40)->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_Dynamic_Corridor_Walk)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Office_NoReuse)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Office_Walk_NoReuse)->Iterations(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dynamic_Corridor_Walk_NoSkip)->Iterations(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

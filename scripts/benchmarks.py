@@ -36,7 +36,8 @@ BASELINES = {
     "bench_st_normal": [("BM_StNormal_Ours/*", "BM_StNormal_NaiveKdTree"),
                         ("BM_Eigen4_Jacobi", "BM_Eigen4_EigenGeneric")],
     "bench_voxel_map": [("BM_KnnPlaneFit/5", "BM_Knn/5"), ("BM_KnnPlaneFit/10", "BM_Knn/10")],
-    "bench_dynamic": [("BM_Dynamic_Office_NoTD*", "BM_Dynamic_Office/iterations:40")],
+    "bench_dynamic": [("BM_Dynamic_Office_NoTD*", "BM_Dynamic_Office/iterations:40"),
+                      ("BM_Dynamic_Corridor_Walk/*", "BM_Dynamic_Corridor_Walk_NoSkip/iterations:40")],
     "bench_io": [("BM_PngDecode", "BM_PngDecode_Libpng")],
 }
 # The paper's per-frame means (Computational Time Analysis), to read next to a counter [ms].

@@ -1692,6 +1692,11 @@ struct PendingEntry {
   int retries = 0;                                   ///< re-evaluations so far
   std::size_t member_begin = 0;                      ///< into the member array
   std::size_t member_count = 0;
+  /// Bookkeeping of the evaluator: the neighbours a re-evaluation found when it came back
+  /// short (-1: none did yet), and the end time of the newest scan then [s]. The map has
+  /// changed since only by the scans ending at or after that time.
+  int short_found = -1;
+  double short_since = 0.0;
 };
 
 /// What a re-evaluation concluded.
@@ -1739,6 +1744,7 @@ class DelayedQueue {
       compact_front();
     PendingEntry e = entry;
     e.retries = 0;
+    e.short_found = -1;  // its first reading came before its scan's correction moved it
     e.member_begin = members_.size();
     e.member_count = n;
     for (std::size_t i = 0; i < n; ++i) members_.push_back(members[i]);
@@ -1749,15 +1755,16 @@ class DelayedQueue {
   /// Whether the next re-evaluation of e is its last: undecided then, it is discarded.
   bool last_try(const PendingEntry& e) const { return e.retries + 1 >= settings_.max_retries; }
 
-  /// Re-evaluate every queued entry with `evaluate(const PendingEntry&) -> Decision`.
-  /// Decided entries release their members with that fate; an undecided entry that has used
-  /// its last retry is discarded. Survivors stay in arrival order.
+  /// Re-evaluate every queued entry with `evaluate(PendingEntry&) -> Decision` (which may
+  /// update the entry's short_found and short_since, nothing else). Decided entries release
+  /// their members with that fate; an undecided entry that has used its last retry is
+  /// discarded. Survivors stay in arrival order.
   template <typename Evaluate>
   void process(Evaluate&& evaluate, std::vector<ReleasedPoint>& released) {
     std::size_t out = 0, member_out = 0;
     for (std::size_t i = head_; i < entries_.size(); ++i) {
       PendingEntry e = entries_[i];
-      const Decision d = evaluate(static_cast<const PendingEntry&>(e));
+      const Decision d = evaluate(e);
       ++e.retries;
       Fate fate = Fate::kDiscarded;
       bool keep = false;
@@ -2172,6 +2179,7 @@ class MoverMemory {
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 // ---- begin dlivo/search/timed_voxel_grid.hpp ----
@@ -2548,6 +2556,41 @@ class TimedVoxelGrid {
 
 namespace dlivo::dynamic {
 
+namespace detail {
+
+/// The bits (TimedVoxelGrid::bit_in_block) of the voxels of the block whose lowest voxel is
+/// `first` that lie in the box of voxels [lo, hi].
+inline std::uint64_t block_box_mask(const VoxelKey& first, const VoxelKey& lo, const VoxelKey& hi) {
+  // Offsets [a, b] inside the block along one axis, as a run of bits.
+  auto run = [](std::int32_t base, std::int32_t l, std::int32_t h) {
+    const std::int32_t a = std::max(l - base, 0), b = std::min(h - base, 3);
+    return a > b ? 0u : ((2u << b) - 1u) & ~((1u << a) - 1u);
+  };
+  const std::uint64_t xs = run(first.x, lo.x, hi.x), ys = run(first.y, lo.y, hi.y),
+                      zs = run(first.z, lo.z, hi.z);
+  // Bit x | y << 2 | z << 4: x runs inside each nibble, y picks nibbles, z picks 16-bit groups.
+  std::uint64_t mask = 0;
+  for (int z = 0; z < 4; ++z) {
+    if ((zs >> z & 1u) == 0) continue;
+    for (int y = 0; y < 4; ++y)
+      if (ys >> y & 1u) mask |= xs << (4 * y + 16 * z);
+  }
+  return mask;
+}
+
+/// Index of the lowest set bit of a non-zero mask.
+inline int lowest_bit(std::uint64_t m) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctzll(m);
+#else
+  int i = 0;
+  while ((m >> i & 1u) == 0) ++i;
+  return i;
+#endif
+}
+
+}  // namespace detail
+
 struct ShortTermMapSettings {
   double window = 1.0;       ///< keep scans whose end is less than this before the newest's [s]
   double voxel_size = 0.16;  ///< voxel edge of the search index [m]; speed only, not results
@@ -2640,33 +2683,69 @@ class ShortTermMap {
       return dx * dx + dy * dy + dz * dz <= r2;
     };
     // p's own voxel first: on occupied structure the answer is almost always found there.
-    if (occupied_in(own, t, near_p)) return true;
+    if (const auto* v = grid_.find(own); v != nullptr && occupied_in(*v, t, near_p)) return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
-    for (std::int32_t z = lo.z; z <= hi.z; ++z)
-      for (std::int32_t y = lo.y; y <= hi.y; ++y)
-        for (std::int32_t x = lo.x; x <= hi.x; ++x) {
-          const VoxelKey k{x, y, z};
-          if (k != own && occupied_in(k, t, near_p)) return true;
-        }
-    return false;
+    return any_voxel_in(lo, hi,
+                        [&](const VoxelKey& k, const search::TimedVoxelGrid::VoxelRecord& v) {
+                          return k != own && occupied_in(v, t, near_p);
+                        });
   }
 
   /// Whether some point taken at or before `t` (local clock) lies in the box [lo, hi].
   bool occupied_before(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, float t) const {
     const float inv = grid_.inv_voxel_size();
-    const VoxelKey a = search::voxel_of(lo.x(), lo.y(), lo.z(), inv);
-    const VoxelKey b = search::voxel_of(hi.x(), hi.y(), hi.z(), inv);
     auto in_box = [&](const search::TimedPoint& q) {
       return q.x >= lo.x() && q.x < hi.x() && q.y >= lo.y() && q.y < hi.y() && q.z >= lo.z() &&
              q.z < hi.z();
     };
-    for (std::int32_t z = a.z; z <= b.z; ++z)
-      for (std::int32_t y = a.y; y <= b.y; ++y)
-        for (std::int32_t x = a.x; x <= b.x; ++x)
-          if (occupied_in({x, y, z}, t, in_box)) return true;
-    return false;
+    return any_voxel_in(search::voxel_of(lo.x(), lo.y(), lo.z(), inv),
+                        search::voxel_of(hi.x(), hi.y(), hi.z(), inv),
+                        [&](const VoxelKey&, const search::TimedVoxelGrid::VoxelRecord& v) {
+                          return occupied_in(v, t, in_box);
+                        });
   }
+
+  /// The points within `radius` of p taken at or after `t` (local clock), counted up to
+  /// `limit`. Every voxel keeps its points in insertion order, so the newest scans are the
+  /// tail of each voxel's ring: the walk stops at the first older point, and touches only
+  /// the scans that arrived since t.
+  std::size_t count_taken_since(const Eigen::Vector3f& p, float radius, float t,
+                                std::size_t limit) const {
+    const float inv = grid_.inv_voxel_size();
+    const float r2 = radius * radius;
+    // The box is widened by 0.1 mm (and float rounding at the coordinates' magnitude), so
+    // that rounding never leaves out a voxel holding a point within the radius.
+    const float reach =
+        radius + 1e-4f + 1e-6f * (std::abs(p.x()) + std::abs(p.y()) + std::abs(p.z()));
+    const VoxelKey lo = search::voxel_of(p.x() - reach, p.y() - reach, p.z() - reach, inv);
+    const VoxelKey hi = search::voxel_of(p.x() + reach, p.y() + reach, p.z() + reach, inv);
+    std::size_t count = 0;
+    any_voxel_in(lo, hi, [&](const VoxelKey&, const search::TimedVoxelGrid::VoxelRecord& v) {
+      const search::TimedPoint* b = grid_.block(v);
+      const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
+      for (std::uint32_t i = v.size; i-- > 0;) {
+        const search::TimedPoint& q = b[(v.head + i) & mask];
+        if (q.t < t) break;
+        const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+        if (dx * dx + dy * dy + dz * dz <= r2 && ++count >= limit) return true;
+      }
+      return false;
+    });
+    return count;
+  }
+
+  /// The earliest point time (local clock) of the scans that ended at or after `end_time`
+  /// (absolute) [s]: every point those scans hold, or a correction moved, is that recent or
+  /// more. +inf when there are none.
+  float first_time_since(double end_time) const {
+    double first = std::numeric_limits<double>::infinity();
+    for (auto s = scans_.rbegin(); s != scans_.rend() && s->end_time >= end_time; ++s)
+      if (s->has_points) first = std::min(first, s->first_time);
+    return std::isfinite(first) ? local_time(first) : std::numeric_limits<float>::infinity();
+  }
+  /// End time of the newest scan (absolute) [s]; 0 when empty.
+  double newest_end_time() const { return scans_.empty() ? 0.0 : scans_.back().end_time; }
 
   /// Times of the earliest and the latest stored point with a finite time (local clock) [s];
   /// false if none.
@@ -2728,16 +2807,37 @@ class ShortTermMap {
 
   void push_newest() { grid_.insert_batch(newest_.data(), newest_.size()); }
 
-  /// Whether voxel k holds a point taken at or before t for which inside(point) holds.
+  /// Whether f(key, record) holds for some stored voxel of the box of voxels [lo, hi], in no
+  /// set order. Block by block (4 x 4 x 4 voxels): one lookup of a block's occupancy mask, cut
+  /// to the box, names the voxels worth looking up, so empty space costs no probe.
+  template <typename F>
+  bool any_voxel_in(const VoxelKey& lo, const VoxelKey& hi, F&& f) const {
+    using Grid = search::TimedVoxelGrid;
+    const VoxelKey blo = Grid::coarse_of(lo), bhi = Grid::coarse_of(hi);
+    for (std::int32_t bz = blo.z; bz <= bhi.z; ++bz)
+      for (std::int32_t by = blo.y; by <= bhi.y; ++by)
+        for (std::int32_t bx = blo.x; bx <= bhi.x; ++bx) {
+          const VoxelKey first{4 * bx, 4 * by, 4 * bz};
+          std::uint64_t voxels = grid_.block_mask(first);
+          if (voxels == 0) continue;
+          voxels &= detail::block_box_mask(first, lo, hi);
+          for (; voxels != 0; voxels &= voxels - 1) {
+            const int bit = detail::lowest_bit(voxels);
+            const VoxelKey k{first.x + (bit & 3), first.y + ((bit >> 2) & 3), first.z + (bit >> 4)};
+            if (const auto* v = grid_.find(k); v != nullptr && f(k, *v)) return true;
+          }
+        }
+    return false;
+  }
+
+  /// Whether voxel v holds a point taken at or before t for which inside(point) holds.
   template <typename Inside>
-  bool occupied_in(const VoxelKey& k, float t, Inside&& inside) const {
-    const auto* v = grid_.find(k);
-    if (v == nullptr) return false;
-    const search::TimedPoint* b = grid_.block(*v);
-    const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
+  bool occupied_in(const search::TimedVoxelGrid::VoxelRecord& v, float t, Inside&& inside) const {
+    const search::TimedPoint* b = grid_.block(v);
+    const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
     // Points are in time order: stop at the first one newer than t.
-    for (std::uint32_t i = 0; i < v->size; ++i) {
-      const search::TimedPoint& q = b[(v->head + i) & mask];
+    for (std::uint32_t i = 0; i < v.size; ++i) {
+      const search::TimedPoint& q = b[(v.head + i) & mask];
       if (q.t > t) break;
       if (inside(q)) return true;
     }
@@ -3602,6 +3702,10 @@ struct DetectorSettings {
   /// however long it waits (a fixed sensor samples the same spots at every sweep), so the
   /// paper's rule discards it and the map loses those places. false: the paper's rule.
   bool read_sparse_at_last_retry = true;
+  /// A queued point that came back short of neighbours is not searched again while the
+  /// points added since within its search radius cannot make up the shortfall (a count of
+  /// the newest scans' points instead of a search). Speed only: the decisions are the same.
+  bool skip_short_retries = true;
   /// All scan origins of the window within this distance: the sensor counts as fixed [m].
   double sensor_static_tolerance = 0.02;
 
@@ -3708,8 +3812,9 @@ enum class Reason : std::uint8_t {
 struct PointEvaluation {
   PointState state = PointState::kUnknown;
   Reason reason = Reason::kTooFewNeighbours;
-  float nt = 0.0f;     ///< |n_t| of the normal read (0 when not computed) [unitless]
-  int neighbours = 0;  ///< neighbours found [count]; 0 when the search was skipped
+  float nt = 0.0f;        ///< |n_t| of the normal read (0 when not computed) [unitless]
+  int neighbours = 0;     ///< neighbours found [count]; 0 when the search was skipped
+  bool searched = false;  ///< the map was searched (not skipped as unable to fill)
 };
 
 template <typename Scalar = float>
@@ -3751,20 +3856,14 @@ class StClassifier {
     PointEvaluation ev;
     const double range = (q - origin).norm();
     search::TimedKnnParams params = knn_;
-    const double max_d = max_neighbour_distance(settings_.neighbourhood, range);
-    // With TD every failed rule gives "unknown", so the search may stop at the distance
-    // threshold (the costliest queries are the ones that fail); a too-far neighbourhood then
-    // reads as too few within it. Without TD the farther neighbours are used, so look for them.
-    params.max_radius = settings_.time_delayed && settings_.stop_at_threshold
-                            ? static_cast<float>(max_d) * (1.0f + 1e-6f)
-                            : static_cast<float>(std::max(settings_.search_radius,
-                                                          settings_.search_radius_factor * max_d));
+    params.max_radius = search_radius(range);
     if (settings_.time_delayed && cannot_fill(map, t_query)) {
       ev.reason = Reason::kTooFewNeighbours;  // what the search would find, without searching
       return ev;
     }
     const int n = search_(map.grid(), q, t_query, params, nb_);
     ev.neighbours = n;
+    ev.searched = true;
     const NeighbourhoodStatus status =
         check_neighbourhood(nb_, n, t_query, settings_.neighbourhood, range);
     const bool td = settings_.time_delayed;
@@ -3830,6 +3929,23 @@ class StClassifier {
     return bins * knn_.max_per_bin < knn_.k;
   }
 
+  /// Whether a query that found `found` (< K) neighbours, all within its search radius, in a
+  /// map that has since changed only by the scans ending at or after `since` (absolute) [s]
+  /// (added, or moved by a correction), must still come back short: an expired scan only
+  /// takes neighbours away, so at most the points those scans put within the radius can have
+  /// joined (a bin cap only accepts fewer). The query point and its origin must be as they
+  /// were then. At a last try with read_sparse_at_last_retry, short means short of the
+  /// fewest neighbours a sparse read accepts.
+  bool stays_short(const ShortTermMap& map, const Eigen::Vector3f& q, const Eigen::Vector3f& origin,
+                   int found, double since, bool last_try) const {
+    const int needed =
+        last_try && settings_.read_sparse_at_last_retry ? kMinFit : settings_.neighbourhood.k;
+    if (found >= needed) return false;
+    const float radius = search_radius((q - origin).norm());
+    const auto missing = static_cast<std::size_t>(needed - found);
+    return map.count_taken_since(q, radius, map.first_time_since(since), missing) < missing;
+  }
+
   /// The neighbours of the last evaluate() (sorted by distance).
   const search::TimedNeighbor* neighbours() const { return nb_; }
 
@@ -3864,6 +3980,18 @@ class StClassifier {
                .reading == StReading::kStable;
   }
 
+  /// The radius the search of a query `range` [m] from the sensor stops at [m]. With TD every
+  /// failed rule gives "unknown", so the search may stop at the distance threshold (the
+  /// costliest queries are the ones that fail); a too-far neighbourhood then reads as too
+  /// few within it. Without TD the farther neighbours are used, so look for them.
+  float search_radius(double range) const {
+    const double max_d = max_neighbour_distance(settings_.neighbourhood, range);
+    return settings_.time_delayed && settings_.stop_at_threshold
+               ? static_cast<float>(max_d) * (1.0f + 1e-6f)
+               : static_cast<float>(
+                     std::max(settings_.search_radius, settings_.search_radius_factor * max_d));
+  }
+
   DetectorSettings settings_;
   search::TimedKnnParams knn_;
   search::TimedKnnSearch search_;
@@ -3883,6 +4011,7 @@ struct FrameStats {
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
+  std::size_t short_skipped = 0;  ///< queued points still short, not searched again
   ConsistencyStats consistency;
   double map_ms = 0;    ///< short-term map update (and correct_current)
   double queue_ms = 0;  ///< delayed re-evaluation
@@ -4094,23 +4223,51 @@ class DynamicDetector {
     for (const auto& item : sorter_.items())
       decisions_[item.payload] = decide(*queued_[item.payload]);
     std::size_t next = 0;
-    queue_.process([&](const PendingEntry&) { return decisions_[next++]; }, released_);
+    queue_.process(
+        [&](PendingEntry& e) {
+          const QueuedDecision& d = decisions_[next++];
+          if (d.short_found >= 0) {  // a new short reading; a skipped search keeps the old
+            e.short_found = d.short_found;
+            e.short_since = map_.newest_end_time();
+          }
+          return d.decision;
+        },
+        released_);
   }
 
+  /// A re-evaluation's decision, and the neighbours it found if it came back short of K from
+  /// a search (-1 otherwise): the next frame may then skip the search (stays_short).
+  struct QueuedDecision {
+    Decision decision = Decision::kRetry;
+    int short_found = -1;
+  };
+
   /// The fate of a queued entry at this frame.
-  Decision decide(const PendingEntry& e) {
+  QueuedDecision decide(const PendingEntry& e) {
     const auto bin = static_cast<float>(settings_.neighbourhood.bin_width);
     const float t = map_.local_time(e.t);
     const bool structure = on_structure(e.q, t);
     // Where a mover was confirmed since this point was taken, off structure, the point
     // belongs to it whatever its late normal says: once the mover has left, its old surface
     // has no temporal neighbours left to read.
-    if (!structure && memory_.confirmed_since(e.q, t - bin)) return Decision::kDynamic;
+    if (!structure && memory_.confirmed_since(e.q, t - bin)) return {Decision::kDynamic};
+    const bool last_try = queue_.last_try(e);
+    // Too few neighbours last time, and too few points since to make up for it: the search
+    // would come back short again (most queued points on sparse returns wait their whole
+    // queue time so, and a count of the newest points costs a fraction of a search).
+    if (settings_.skip_short_retries && e.short_found >= 0 &&
+        classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
+      ++stats_.short_skipped;
+      return {Decision::kRetry};
+    }
     const PointEvaluation ev =
-        classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, queue_.last_try(e));
-    if (ev.state == PointState::kUnknown) return Decision::kRetry;
-    if (ev.state == PointState::kStable || structure) return Decision::kStatic;
-    return Decision::kDynamic;
+        classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
+    if (ev.state == PointState::kUnknown) {
+      const bool short_read = ev.searched && ev.reason == Reason::kTooFewNeighbours;
+      return {Decision::kRetry, short_read ? ev.neighbours : -1};
+    }
+    if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
+    return {Decision::kDynamic};
   }
 
   // 3. S-T normals: one query per query voxel (coarse-to-fine), states per query cell.
@@ -4421,7 +4578,7 @@ class DynamicDetector {
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;
   std::vector<const PendingEntry*> queued_;  ///< the queue's entries, for the Morton order
-  std::vector<Decision> decisions_;
+  std::vector<QueuedDecision> decisions_;
   FrameStats stats_;
   std::uint64_t current_id_ = 0;
   bool has_current_ = false;

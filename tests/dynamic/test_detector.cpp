@@ -1,11 +1,14 @@
 // The detector end to end on small generated scenes: a static room stays static, a walking
 // box is found, a stopped walker stays dynamic while the memory lasts and turns static after,
 // invalid points never enter the maps, the w/o-TD and disabled modes behave as specified, and
-// at the last retry a sparse spot at rest turns static while a sparse mover is discarded.
+// at the last retry a sparse spot at rest turns static while a sparse mover is discarded, and
+// skipping the searches of queued points that must still come back short changes nothing.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/detector.hpp>
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "scene_fixture.hpp"
@@ -232,4 +235,49 @@ TEST_CASE("a sparse spot at rest is static at its last retry; a sparse mover is 
   CHECK(spot == Fate::kDiscarded);
   CHECK(mover == Fate::kDiscarded);
   CHECK(at == 6);
+}
+
+TEST_CASE("skipping the searches of queued points still short changes no decision") {
+  // A walking sensor, sparse columns (far walls short of K for their whole wait), two walkers,
+  // and a pose correction after every frame: the counts of the newest points that decide a
+  // skip must see the corrected scans and never miss a neighbour the search would find.
+  dlivo_test::Scene scene = room();
+  scene.movers.push_back(dlivo_test::walker({-3.0, 2.0}, {3.0, 0.5}, 1.2, 0.0));
+  scene.movers.push_back(dlivo_test::walker({3.0, -2.0}, {-2.5, -1.0}, 0.8, 0.3));
+  for (const bool sparse_read : {true, false}) {
+    DetectorSettings with, without;
+    with.read_sparse_at_last_retry = without.read_sparse_at_last_retry = sparse_read;
+    without.skip_short_retries = false;
+    DynamicDetector<> a(with), b(without);
+    std::vector<Label> la, lb;
+    std::size_t skipped = 0, released = 0, differ = 0;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < 24; ++k) {
+      scene.origin = Eigen::Vector3d(-1.0 + 0.08 * k, 0.02 * k, 1.2);
+      const auto scan = dlivo_test::render(scene, k, 4);
+      a.classify(scan.view(static_cast<std::uint64_t>(k)), la);
+      b.classify(scan.view(static_cast<std::uint64_t>(k)), lb);
+      CHECK(b.stats().short_skipped == 0);
+      skipped += a.stats().short_skipped;
+      for (std::size_t i = 0; i < la.size(); ++i) differ += la[i] != lb[i];
+      REQUIRE(a.released().size() == b.released().size());
+      for (std::size_t i = 0; i < a.released().size(); ++i) {
+        const auto &ra = a.released()[i], &rb = b.released()[i];
+        differ += ra.scan_id != rb.scan_id || ra.index != rb.index || ra.fate != rb.fate;
+      }
+      released += a.released().size();
+      Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
+      delta.linear() =
+          Eigen::AngleAxisd(0.004 * u(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      delta.translation() = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.01 * u(rng));
+      a.correct_current(delta);
+      b.correct_current(delta);
+    }
+    MESSAGE("sparse read " << sparse_read << ": " << skipped << " searches skipped, " << released
+                           << " late decisions");
+    CHECK(differ == 0);
+    CHECK(skipped > 200);
+    CHECK(released > 1000);
+  }
 }

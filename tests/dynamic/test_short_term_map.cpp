@@ -1,11 +1,13 @@
 // The short-term map: the last `window` seconds of scans, updated incrementally; the newest
-// scan can be corrected; epoch rebasing keeps float times; occupancy queries.
+// scan can be corrected; epoch rebasing keeps float times; occupancy queries; counts of the
+// newest points.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/short_term_map.hpp>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <deque>
+#include <limits>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -142,4 +144,102 @@ TEST_CASE("a fixed sensor is recognised, a moving one is not") {
   CHECK_FALSE(map.sensor_static(0.02));
   CHECK_THROWS_AS(map.insert_scan(p.data(), t.data(), nullptr, 1, Eigen::Vector3d::Zero(), 0.6),
                   dlivo::Error);
+}
+
+TEST_CASE("the points taken since a scan ended are counted as a brute force counts them") {
+  // Scans through the window, each corrected after insertion, queried for the points of the
+  // scans that ended at or after an earlier end time: exactly what a scan of all points finds
+  // (times of consecutive scans overlap a little, as column times may).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  ShortTermMapSettings settings;
+  settings.voxel_size = 0.3;
+  ShortTermMap map(settings);
+  std::deque<TestScan> live;
+  std::size_t checked = 0, nonzero = 0;
+  for (int k = 0; k < 25; ++k) {
+    TestScan s = make_scan(rng, 0.1 * k, 400);
+    for (double& t : s.t) t += 0.02 * static_cast<double>(u(rng));  // +-0.04 s, unordered
+    map.insert_scan(s.p.data(), s.t.data(), nullptr, s.p.size(), Eigen::Vector3d::Zero(), s.end);
+    Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
+    delta.translation() = Eigen::Vector3d(0.01 * u(rng), 0.01 * u(rng), 0.0);
+    map.correct_newest(delta);
+    for (auto& p : s.p)  // in float, as the map moves its points
+      p = delta.linear().cast<float>() * p + delta.translation().cast<float>();
+    live.push_back(s);
+    while (s.end - live.front().end >= 1.0 - 1e-9) live.pop_front();
+    for (int j = 0; j < 40; ++j) {
+      const Eigen::Vector3f q(u(rng), u(rng), 0.5f * u(rng));
+      const float radius = 0.05f + 0.2f * (u(rng) + 2.0f);
+      const std::size_t from = static_cast<std::size_t>(rng() % live.size());
+      const double since = live[from].end;
+      std::size_t expected = 0;
+      for (std::size_t l = from; l < live.size(); ++l)
+        for (const auto& p : live[l].p) expected += (p - q).squaredNorm() <= radius * radius;
+      // Older scans' points taken after the cut count too: the bound may only be larger.
+      const float cut = map.first_time_since(since);
+      std::size_t older = 0;
+      for (std::size_t l = 0; l < from; ++l)
+        for (std::size_t i = 0; i < live[l].p.size(); ++i)
+          older += map.local_time(live[l].t[i]) >= cut &&
+                   (live[l].p[i] - q).squaredNorm() <= radius * radius;
+      const std::size_t got = map.count_taken_since(q, radius, cut, 100000);
+      CHECK(got >= expected);
+      CHECK(got <= expected + older);
+      nonzero += expected > 0;
+      if (expected > 2) CHECK(map.count_taken_since(q, radius, cut, 2) == 2);  // stops at limit
+      ++checked;
+    }
+  }
+  CHECK(nonzero > checked / 4);
+  CHECK(map.first_time_since(1e9) == std::numeric_limits<float>::infinity());
+}
+
+TEST_CASE("a block's box mask holds exactly the bits of its voxels inside the box") {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> u(-9, 9);
+  for (int trial = 0; trial < 500; ++trial) {
+    const dlivo::VoxelKey first{4 * (u(rng) / 4), 4 * (u(rng) / 4), 4 * (u(rng) / 4)};
+    dlivo::VoxelKey lo{u(rng), u(rng), u(rng)}, hi{u(rng), u(rng), u(rng)};
+    if (lo.x > hi.x) std::swap(lo.x, hi.x);
+    if (lo.y > hi.y) std::swap(lo.y, hi.y);
+    if (lo.z > hi.z) std::swap(lo.z, hi.z);
+    std::uint64_t expected = 0;
+    for (int z = 0; z < 4; ++z)
+      for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x) {
+          const dlivo::VoxelKey k{first.x + x, first.y + y, first.z + z};
+          if (k.x >= lo.x && k.x <= hi.x && k.y >= lo.y && k.y <= hi.y && k.z >= lo.z &&
+              k.z <= hi.z)
+            expected |= dlivo::search::TimedVoxelGrid::bit_in_block(k);
+        }
+    REQUIRE(dlivo::dynamic::detail::block_box_mask(first, lo, hi) == expected);
+  }
+}
+
+TEST_CASE("occupancy within a radius agrees with a brute force over all points") {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  ShortTermMap map;
+  std::vector<TestScan> all;
+  for (int k = 0; k < 6; ++k) {
+    TestScan s = make_scan(rng, 0.1 * k, 150);
+    map.insert_scan(s.p.data(), s.t.data(), nullptr, s.p.size(), Eigen::Vector3d::Zero(), s.end);
+    all.push_back(s);
+  }
+  int occupied = 0;
+  for (int j = 0; j < 2000; ++j) {
+    const Eigen::Vector3f q(u(rng), u(rng), 0.5f * u(rng));
+    const float radius = 0.02f + 0.1f * (u(rng) + 2.0f);
+    const double before = 0.05 + 0.1 * (u(rng) + 2.0f);
+    bool expected = false;
+    for (const TestScan& s : all)
+      for (std::size_t i = 0; i < s.p.size(); ++i)
+        expected = expected || (map.local_time(s.t[i]) <= map.local_time(before) &&
+                                (s.p[i] - q).squaredNorm() <= radius * radius);
+    REQUIRE(map.occupied_before(q, radius, map.local_time(before)) == expected);
+    occupied += expected;
+  }
+  CHECK(occupied > 200);
+  CHECK(occupied < 1800);
 }

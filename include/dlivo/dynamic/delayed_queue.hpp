@@ -43,6 +43,11 @@ struct PendingEntry {
   int retries = 0;                                   ///< re-evaluations so far
   std::size_t member_begin = 0;                      ///< into the member array
   std::size_t member_count = 0;
+  /// Bookkeeping of the evaluator: the neighbours a re-evaluation found when it came back
+  /// short (-1: none did yet), and the end time of the newest scan then [s]. The map has
+  /// changed since only by the scans ending at or after that time.
+  int short_found = -1;
+  double short_since = 0.0;
 };
 
 /// What a re-evaluation concluded.
@@ -90,6 +95,7 @@ class DelayedQueue {
       compact_front();
     PendingEntry e = entry;
     e.retries = 0;
+    e.short_found = -1;  // its first reading came before its scan's correction moved it
     e.member_begin = members_.size();
     e.member_count = n;
     for (std::size_t i = 0; i < n; ++i) members_.push_back(members[i]);
@@ -100,15 +106,16 @@ class DelayedQueue {
   /// Whether the next re-evaluation of e is its last: undecided then, it is discarded.
   bool last_try(const PendingEntry& e) const { return e.retries + 1 >= settings_.max_retries; }
 
-  /// Re-evaluate every queued entry with `evaluate(const PendingEntry&) -> Decision`.
-  /// Decided entries release their members with that fate; an undecided entry that has used
-  /// its last retry is discarded. Survivors stay in arrival order.
+  /// Re-evaluate every queued entry with `evaluate(PendingEntry&) -> Decision` (which may
+  /// update the entry's short_found and short_since, nothing else). Decided entries release
+  /// their members with that fate; an undecided entry that has used its last retry is
+  /// discarded. Survivors stay in arrival order.
   template <typename Evaluate>
   void process(Evaluate&& evaluate, std::vector<ReleasedPoint>& released) {
     std::size_t out = 0, member_out = 0;
     for (std::size_t i = head_; i < entries_.size(); ++i) {
       PendingEntry e = entries_[i];
-      const Decision d = evaluate(static_cast<const PendingEntry&>(e));
+      const Decision d = evaluate(e);
       ++e.retries;
       Fate fate = Fate::kDiscarded;
       bool keep = false;

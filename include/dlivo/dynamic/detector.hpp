@@ -47,6 +47,7 @@ struct FrameStats {
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
+  std::size_t short_skipped = 0;  ///< queued points still short, not searched again
   ConsistencyStats consistency;
   double map_ms = 0;    ///< short-term map update (and correct_current)
   double queue_ms = 0;  ///< delayed re-evaluation
@@ -258,23 +259,51 @@ class DynamicDetector {
     for (const auto& item : sorter_.items())
       decisions_[item.payload] = decide(*queued_[item.payload]);
     std::size_t next = 0;
-    queue_.process([&](const PendingEntry&) { return decisions_[next++]; }, released_);
+    queue_.process(
+        [&](PendingEntry& e) {
+          const QueuedDecision& d = decisions_[next++];
+          if (d.short_found >= 0) {  // a new short reading; a skipped search keeps the old
+            e.short_found = d.short_found;
+            e.short_since = map_.newest_end_time();
+          }
+          return d.decision;
+        },
+        released_);
   }
 
+  /// A re-evaluation's decision, and the neighbours it found if it came back short of K from
+  /// a search (-1 otherwise): the next frame may then skip the search (stays_short).
+  struct QueuedDecision {
+    Decision decision = Decision::kRetry;
+    int short_found = -1;
+  };
+
   /// The fate of a queued entry at this frame.
-  Decision decide(const PendingEntry& e) {
+  QueuedDecision decide(const PendingEntry& e) {
     const auto bin = static_cast<float>(settings_.neighbourhood.bin_width);
     const float t = map_.local_time(e.t);
     const bool structure = on_structure(e.q, t);
     // Where a mover was confirmed since this point was taken, off structure, the point
     // belongs to it whatever its late normal says: once the mover has left, its old surface
     // has no temporal neighbours left to read.
-    if (!structure && memory_.confirmed_since(e.q, t - bin)) return Decision::kDynamic;
+    if (!structure && memory_.confirmed_since(e.q, t - bin)) return {Decision::kDynamic};
+    const bool last_try = queue_.last_try(e);
+    // Too few neighbours last time, and too few points since to make up for it: the search
+    // would come back short again (most queued points on sparse returns wait their whole
+    // queue time so, and a count of the newest points costs a fraction of a search).
+    if (settings_.skip_short_retries && e.short_found >= 0 &&
+        classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
+      ++stats_.short_skipped;
+      return {Decision::kRetry};
+    }
     const PointEvaluation ev =
-        classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, queue_.last_try(e));
-    if (ev.state == PointState::kUnknown) return Decision::kRetry;
-    if (ev.state == PointState::kStable || structure) return Decision::kStatic;
-    return Decision::kDynamic;
+        classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
+    if (ev.state == PointState::kUnknown) {
+      const bool short_read = ev.searched && ev.reason == Reason::kTooFewNeighbours;
+      return {Decision::kRetry, short_read ? ev.neighbours : -1};
+    }
+    if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
+    return {Decision::kDynamic};
   }
 
   // 3. S-T normals: one query per query voxel (coarse-to-fine), states per query cell.
@@ -585,7 +614,7 @@ class DynamicDetector {
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;
   std::vector<const PendingEntry*> queued_;  ///< the queue's entries, for the Morton order
-  std::vector<Decision> decisions_;
+  std::vector<QueuedDecision> decisions_;
   FrameStats stats_;
   std::uint64_t current_id_ = 0;
   bool has_current_ = false;

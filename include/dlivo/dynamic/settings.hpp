@@ -46,6 +46,10 @@ struct DetectorSettings {
   /// however long it waits (a fixed sensor samples the same spots at every sweep), so the
   /// paper's rule discards it and the map loses those places. false: the paper's rule.
   bool read_sparse_at_last_retry = true;
+  /// A queued point that came back short of neighbours is not searched again while the
+  /// points added since within its search radius cannot make up the shortfall (a count of
+  /// the newest scans' points instead of a search). Speed only: the decisions are the same.
+  bool skip_short_retries = true;
   /// All scan origins of the window within this distance: the sensor counts as fixed [m].
   double sensor_static_tolerance = 0.02;
 

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
@@ -19,6 +20,41 @@
 #include <dlivo/search/voxel_hash.hpp>
 
 namespace dlivo::dynamic {
+
+namespace detail {
+
+/// The bits (TimedVoxelGrid::bit_in_block) of the voxels of the block whose lowest voxel is
+/// `first` that lie in the box of voxels [lo, hi].
+inline std::uint64_t block_box_mask(const VoxelKey& first, const VoxelKey& lo, const VoxelKey& hi) {
+  // Offsets [a, b] inside the block along one axis, as a run of bits.
+  auto run = [](std::int32_t base, std::int32_t l, std::int32_t h) {
+    const std::int32_t a = std::max(l - base, 0), b = std::min(h - base, 3);
+    return a > b ? 0u : ((2u << b) - 1u) & ~((1u << a) - 1u);
+  };
+  const std::uint64_t xs = run(first.x, lo.x, hi.x), ys = run(first.y, lo.y, hi.y),
+                      zs = run(first.z, lo.z, hi.z);
+  // Bit x | y << 2 | z << 4: x runs inside each nibble, y picks nibbles, z picks 16-bit groups.
+  std::uint64_t mask = 0;
+  for (int z = 0; z < 4; ++z) {
+    if ((zs >> z & 1u) == 0) continue;
+    for (int y = 0; y < 4; ++y)
+      if (ys >> y & 1u) mask |= xs << (4 * y + 16 * z);
+  }
+  return mask;
+}
+
+/// Index of the lowest set bit of a non-zero mask.
+inline int lowest_bit(std::uint64_t m) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctzll(m);
+#else
+  int i = 0;
+  while ((m >> i & 1u) == 0) ++i;
+  return i;
+#endif
+}
+
+}  // namespace detail
 
 struct ShortTermMapSettings {
   double window = 1.0;       ///< keep scans whose end is less than this before the newest's [s]
@@ -112,33 +148,69 @@ class ShortTermMap {
       return dx * dx + dy * dy + dz * dz <= r2;
     };
     // p's own voxel first: on occupied structure the answer is almost always found there.
-    if (occupied_in(own, t, near_p)) return true;
+    if (const auto* v = grid_.find(own); v != nullptr && occupied_in(*v, t, near_p)) return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
-    for (std::int32_t z = lo.z; z <= hi.z; ++z)
-      for (std::int32_t y = lo.y; y <= hi.y; ++y)
-        for (std::int32_t x = lo.x; x <= hi.x; ++x) {
-          const VoxelKey k{x, y, z};
-          if (k != own && occupied_in(k, t, near_p)) return true;
-        }
-    return false;
+    return any_voxel_in(lo, hi,
+                        [&](const VoxelKey& k, const search::TimedVoxelGrid::VoxelRecord& v) {
+                          return k != own && occupied_in(v, t, near_p);
+                        });
   }
 
   /// Whether some point taken at or before `t` (local clock) lies in the box [lo, hi].
   bool occupied_before(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, float t) const {
     const float inv = grid_.inv_voxel_size();
-    const VoxelKey a = search::voxel_of(lo.x(), lo.y(), lo.z(), inv);
-    const VoxelKey b = search::voxel_of(hi.x(), hi.y(), hi.z(), inv);
     auto in_box = [&](const search::TimedPoint& q) {
       return q.x >= lo.x() && q.x < hi.x() && q.y >= lo.y() && q.y < hi.y() && q.z >= lo.z() &&
              q.z < hi.z();
     };
-    for (std::int32_t z = a.z; z <= b.z; ++z)
-      for (std::int32_t y = a.y; y <= b.y; ++y)
-        for (std::int32_t x = a.x; x <= b.x; ++x)
-          if (occupied_in({x, y, z}, t, in_box)) return true;
-    return false;
+    return any_voxel_in(search::voxel_of(lo.x(), lo.y(), lo.z(), inv),
+                        search::voxel_of(hi.x(), hi.y(), hi.z(), inv),
+                        [&](const VoxelKey&, const search::TimedVoxelGrid::VoxelRecord& v) {
+                          return occupied_in(v, t, in_box);
+                        });
   }
+
+  /// The points within `radius` of p taken at or after `t` (local clock), counted up to
+  /// `limit`. Every voxel keeps its points in insertion order, so the newest scans are the
+  /// tail of each voxel's ring: the walk stops at the first older point, and touches only
+  /// the scans that arrived since t.
+  std::size_t count_taken_since(const Eigen::Vector3f& p, float radius, float t,
+                                std::size_t limit) const {
+    const float inv = grid_.inv_voxel_size();
+    const float r2 = radius * radius;
+    // The box is widened by 0.1 mm (and float rounding at the coordinates' magnitude), so
+    // that rounding never leaves out a voxel holding a point within the radius.
+    const float reach =
+        radius + 1e-4f + 1e-6f * (std::abs(p.x()) + std::abs(p.y()) + std::abs(p.z()));
+    const VoxelKey lo = search::voxel_of(p.x() - reach, p.y() - reach, p.z() - reach, inv);
+    const VoxelKey hi = search::voxel_of(p.x() + reach, p.y() + reach, p.z() + reach, inv);
+    std::size_t count = 0;
+    any_voxel_in(lo, hi, [&](const VoxelKey&, const search::TimedVoxelGrid::VoxelRecord& v) {
+      const search::TimedPoint* b = grid_.block(v);
+      const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
+      for (std::uint32_t i = v.size; i-- > 0;) {
+        const search::TimedPoint& q = b[(v.head + i) & mask];
+        if (q.t < t) break;
+        const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+        if (dx * dx + dy * dy + dz * dz <= r2 && ++count >= limit) return true;
+      }
+      return false;
+    });
+    return count;
+  }
+
+  /// The earliest point time (local clock) of the scans that ended at or after `end_time`
+  /// (absolute) [s]: every point those scans hold, or a correction moved, is that recent or
+  /// more. +inf when there are none.
+  float first_time_since(double end_time) const {
+    double first = std::numeric_limits<double>::infinity();
+    for (auto s = scans_.rbegin(); s != scans_.rend() && s->end_time >= end_time; ++s)
+      if (s->has_points) first = std::min(first, s->first_time);
+    return std::isfinite(first) ? local_time(first) : std::numeric_limits<float>::infinity();
+  }
+  /// End time of the newest scan (absolute) [s]; 0 when empty.
+  double newest_end_time() const { return scans_.empty() ? 0.0 : scans_.back().end_time; }
 
   /// Times of the earliest and the latest stored point with a finite time (local clock) [s];
   /// false if none.
@@ -200,16 +272,37 @@ class ShortTermMap {
 
   void push_newest() { grid_.insert_batch(newest_.data(), newest_.size()); }
 
-  /// Whether voxel k holds a point taken at or before t for which inside(point) holds.
+  /// Whether f(key, record) holds for some stored voxel of the box of voxels [lo, hi], in no
+  /// set order. Block by block (4 x 4 x 4 voxels): one lookup of a block's occupancy mask, cut
+  /// to the box, names the voxels worth looking up, so empty space costs no probe.
+  template <typename F>
+  bool any_voxel_in(const VoxelKey& lo, const VoxelKey& hi, F&& f) const {
+    using Grid = search::TimedVoxelGrid;
+    const VoxelKey blo = Grid::coarse_of(lo), bhi = Grid::coarse_of(hi);
+    for (std::int32_t bz = blo.z; bz <= bhi.z; ++bz)
+      for (std::int32_t by = blo.y; by <= bhi.y; ++by)
+        for (std::int32_t bx = blo.x; bx <= bhi.x; ++bx) {
+          const VoxelKey first{4 * bx, 4 * by, 4 * bz};
+          std::uint64_t voxels = grid_.block_mask(first);
+          if (voxels == 0) continue;
+          voxels &= detail::block_box_mask(first, lo, hi);
+          for (; voxels != 0; voxels &= voxels - 1) {
+            const int bit = detail::lowest_bit(voxels);
+            const VoxelKey k{first.x + (bit & 3), first.y + ((bit >> 2) & 3), first.z + (bit >> 4)};
+            if (const auto* v = grid_.find(k); v != nullptr && f(k, *v)) return true;
+          }
+        }
+    return false;
+  }
+
+  /// Whether voxel v holds a point taken at or before t for which inside(point) holds.
   template <typename Inside>
-  bool occupied_in(const VoxelKey& k, float t, Inside&& inside) const {
-    const auto* v = grid_.find(k);
-    if (v == nullptr) return false;
-    const search::TimedPoint* b = grid_.block(*v);
-    const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
+  bool occupied_in(const search::TimedVoxelGrid::VoxelRecord& v, float t, Inside&& inside) const {
+    const search::TimedPoint* b = grid_.block(v);
+    const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
     // Points are in time order: stop at the first one newer than t.
-    for (std::uint32_t i = 0; i < v->size; ++i) {
-      const search::TimedPoint& q = b[(v->head + i) & mask];
+    for (std::uint32_t i = 0; i < v.size; ++i) {
+      const search::TimedPoint& q = b[(v.head + i) & mask];
       if (q.t > t) break;
       if (inside(q)) return true;
     }

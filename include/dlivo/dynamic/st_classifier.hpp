@@ -37,8 +37,9 @@ enum class Reason : std::uint8_t {
 struct PointEvaluation {
   PointState state = PointState::kUnknown;
   Reason reason = Reason::kTooFewNeighbours;
-  float nt = 0.0f;     ///< |n_t| of the normal read (0 when not computed) [unitless]
-  int neighbours = 0;  ///< neighbours found [count]; 0 when the search was skipped
+  float nt = 0.0f;        ///< |n_t| of the normal read (0 when not computed) [unitless]
+  int neighbours = 0;     ///< neighbours found [count]; 0 when the search was skipped
+  bool searched = false;  ///< the map was searched (not skipped as unable to fill)
 };
 
 template <typename Scalar = float>
@@ -80,20 +81,14 @@ class StClassifier {
     PointEvaluation ev;
     const double range = (q - origin).norm();
     search::TimedKnnParams params = knn_;
-    const double max_d = max_neighbour_distance(settings_.neighbourhood, range);
-    // With TD every failed rule gives "unknown", so the search may stop at the distance
-    // threshold (the costliest queries are the ones that fail); a too-far neighbourhood then
-    // reads as too few within it. Without TD the farther neighbours are used, so look for them.
-    params.max_radius = settings_.time_delayed && settings_.stop_at_threshold
-                            ? static_cast<float>(max_d) * (1.0f + 1e-6f)
-                            : static_cast<float>(std::max(settings_.search_radius,
-                                                          settings_.search_radius_factor * max_d));
+    params.max_radius = search_radius(range);
     if (settings_.time_delayed && cannot_fill(map, t_query)) {
       ev.reason = Reason::kTooFewNeighbours;  // what the search would find, without searching
       return ev;
     }
     const int n = search_(map.grid(), q, t_query, params, nb_);
     ev.neighbours = n;
+    ev.searched = true;
     const NeighbourhoodStatus status =
         check_neighbourhood(nb_, n, t_query, settings_.neighbourhood, range);
     const bool td = settings_.time_delayed;
@@ -159,6 +154,23 @@ class StClassifier {
     return bins * knn_.max_per_bin < knn_.k;
   }
 
+  /// Whether a query that found `found` (< K) neighbours, all within its search radius, in a
+  /// map that has since changed only by the scans ending at or after `since` (absolute) [s]
+  /// (added, or moved by a correction), must still come back short: an expired scan only
+  /// takes neighbours away, so at most the points those scans put within the radius can have
+  /// joined (a bin cap only accepts fewer). The query point and its origin must be as they
+  /// were then. At a last try with read_sparse_at_last_retry, short means short of the
+  /// fewest neighbours a sparse read accepts.
+  bool stays_short(const ShortTermMap& map, const Eigen::Vector3f& q, const Eigen::Vector3f& origin,
+                   int found, double since, bool last_try) const {
+    const int needed =
+        last_try && settings_.read_sparse_at_last_retry ? kMinFit : settings_.neighbourhood.k;
+    if (found >= needed) return false;
+    const float radius = search_radius((q - origin).norm());
+    const auto missing = static_cast<std::size_t>(needed - found);
+    return map.count_taken_since(q, radius, map.first_time_since(since), missing) < missing;
+  }
+
   /// The neighbours of the last evaluate() (sorted by distance).
   const search::TimedNeighbor* neighbours() const { return nb_; }
 
@@ -191,6 +203,18 @@ class StClassifier {
     return read_st_normal<Scalar>(cov, (q - origin).template cast<Scalar>(), false,
                                   settings_.st_normal)
                .reading == StReading::kStable;
+  }
+
+  /// The radius the search of a query `range` [m] from the sensor stops at [m]. With TD every
+  /// failed rule gives "unknown", so the search may stop at the distance threshold (the
+  /// costliest queries are the ones that fail); a too-far neighbourhood then reads as too
+  /// few within it. Without TD the farther neighbours are used, so look for them.
+  float search_radius(double range) const {
+    const double max_d = max_neighbour_distance(settings_.neighbourhood, range);
+    return settings_.time_delayed && settings_.stop_at_threshold
+               ? static_cast<float>(max_d) * (1.0f + 1e-6f)
+               : static_cast<float>(
+                     std::max(settings_.search_radius, settings_.search_radius_factor * max_d));
   }
 
   DetectorSettings settings_;
