@@ -13930,6 +13930,10 @@ class KnownPoses {
 #include <vector>
 
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace dlivo::map {
 
 struct RangeImageSettings {
@@ -13956,6 +13960,28 @@ inline float fast_atan2(float y, float x) {
   if (x < 0.0f) r = kPi - r;
   return y < 0.0f ? -r : r;
 }
+
+#if defined(__SSE2__)
+/// fast_atan2 of four lanes: the same operations in the same order, so the same results.
+inline __m128 fast_atan2_4(__m128 y, __m128 x) {
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  const __m128 ax = _mm_andnot_ps(sign, x), ay = _mm_andnot_ps(sign, y);
+  const __m128 hi = _mm_max_ps(ax, ay);
+  const __m128 a = _mm_div_ps(_mm_min_ps(ax, ay), hi);
+  const __m128 s = _mm_mul_ps(a, a);
+  __m128 r = _mm_mul_ps(s, _mm_set1_ps(-0.03898639f));
+  r = _mm_mul_ps(s, _mm_add_ps(_mm_set1_ps(0.14626429f), r));
+  r = _mm_mul_ps(s, _mm_add_ps(_mm_set1_ps(-0.3211749f), r));
+  r = _mm_mul_ps(a, _mm_add_ps(_mm_set1_ps(0.99921381f), r));
+  auto select = [](__m128 mask, __m128 if_set, __m128 if_clear) {
+    return _mm_or_ps(_mm_and_ps(mask, if_set), _mm_andnot_ps(mask, if_clear));
+  };
+  r = select(_mm_cmpgt_ps(ay, ax), _mm_sub_ps(_mm_set1_ps(1.57079632679f), r), r);
+  r = select(_mm_cmplt_ps(x, _mm_setzero_ps()), _mm_sub_ps(_mm_set1_ps(3.14159265359f), r), r);
+  r = select(_mm_cmplt_ps(y, _mm_setzero_ps()), _mm_xor_ps(r, sign), r);
+  return _mm_andnot_ps(_mm_cmpeq_ps(hi, _mm_setzero_ps()), r);  // 0 where x = y = 0
+}
+#endif
 
 }  // namespace detail
 
@@ -13984,13 +14010,19 @@ class RangeImage {
     for (const std::uint32_t c : touched_) nearest_[c] = kEmpty;
     touched_.clear();
     origin_ = origin;
-    for (std::size_t i = 0; i < n; ++i) {
-      float range = 0.0f;
-      const std::uint32_t c = cell_of(points[i], range);
-      if (c == kNoCell) continue;
-      float& slot = nearest_[c];
-      if (slot == kEmpty) touched_.push_back(c);
-      if (range < slot) slot = range, point_[c] = points[i];
+    std::uint32_t cells[kBatch];
+    float ranges[kBatch];
+    for (std::size_t first = 0; first < n; first += kBatch) {
+      const std::size_t m = std::min(kBatch, n - first);
+      cells_of([&](std::size_t j) -> const Eigen::Vector3f& { return points[first + j]; }, m, cells,
+               ranges);
+      for (std::size_t j = 0; j < m; ++j) {
+        const std::uint32_t c = cells[j];
+        if (c == kNoCell) continue;
+        float& slot = nearest_[c];
+        if (slot == kEmpty) touched_.push_back(c);
+        if (ranges[j] < slot) slot = ranges[j], point_[c] = points[first + j];
+      }
     }
   }
 
@@ -13998,31 +14030,95 @@ class RangeImage {
   /// `where`, the return itself; p's own range from the origin in `range`.
   float nearest_return(const Eigen::Vector3f& p, float& range,
                        Eigen::Vector3f* where = nullptr) const {
-    const std::uint32_t c = cell_of(p, range);
+    std::uint32_t c = kNoCell;
+    cells_of([&](std::size_t) -> const Eigen::Vector3f& { return p; }, 1, &c, &range);
+    return nearest_in(c, where);
+  }
+
+  /// Points per batch of cells_of() that callers size their buffers for.
+  static constexpr std::size_t kBatch = 64;
+  static constexpr std::uint32_t kNoCell = 0xffffffffu;
+
+  /// The cells of n <= kBatch points (`point(j)` gives point j) and their ranges from the
+  /// origin, four at a time; kNoCell for a point at the origin, too far or not finite. The
+  /// cells' slots are prefetched: a caller that looks them up next (nearest_in) finds them
+  /// arriving instead of missing the cache one at a time.
+  template <typename PointOf>
+  void cells_of(PointOf&& point, std::size_t n, std::uint32_t* cells, float* ranges) const {
+    DLIVO_ENSURE(n <= kBatch, "RangeImage::cells_of: at most kBatch points per call");
+    alignas(16) float dx[kBatch + 3], dy[kBatch + 3], dz[kBatch + 3];
+    for (std::size_t j = 0; j < n; ++j) {
+      const Eigen::Vector3f d = point(j) - origin_;
+      dx[j] = d.x(), dy[j] = d.y(), dz[j] = d.z();
+    }
+    for (std::size_t j = n; j < ((n + 3) & ~std::size_t{3}); ++j) dx[j] = dy[j] = dz[j] = 0.0f;
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    alignas(16) std::int32_t col[4], row[4];
+    alignas(16) float range4[4];
+    for (; j < n; j += 4) {
+      const __m128 x = _mm_load_ps(dx + j), y = _mm_load_ps(dy + j), z = _mm_load_ps(dz + j);
+      const __m128 horizontal = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)));
+      const __m128 range =
+          _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(horizontal, horizontal), _mm_mul_ps(z, z)));
+      const __m128 az = _mm_add_ps(detail::fast_atan2_4(y, x), _mm_set1_ps(kPi));
+      const __m128 el = _mm_add_ps(detail::fast_atan2_4(z, horizontal), _mm_set1_ps(0.5f * kPi));
+      // min(int(v), last) == int(min(v, last)) for v >= 0 and an integer last.
+      _mm_store_si128(reinterpret_cast<__m128i*>(col),
+                      _mm_cvttps_epi32(_mm_min_ps(_mm_mul_ps(az, _mm_set1_ps(inv_az_)),
+                                                  _mm_set1_ps(static_cast<float>(cols_ - 1)))));
+      _mm_store_si128(reinterpret_cast<__m128i*>(row),
+                      _mm_cvttps_epi32(_mm_min_ps(_mm_mul_ps(el, _mm_set1_ps(inv_el_)),
+                                                  _mm_set1_ps(static_cast<float>(rows_ - 1)))));
+      _mm_store_ps(range4, range);
+      for (std::size_t l = 0; l < 4 && j + l < n; ++l) {
+        ranges[j + l] = range4[l];
+        cells[j + l] = cell_at(row[l], col[l], range4[l]);
+      }
+    }
+#endif
+    for (; j < n; ++j) {  // without SSE2: the same operations one point at a time
+      const float horizontal = std::sqrt(dx[j] * dx[j] + dy[j] * dy[j]);
+      ranges[j] = std::sqrt(horizontal * horizontal + dz[j] * dz[j]);
+      cells[j] = kNoCell;
+      if (cell_at(0, 0, ranges[j]) == kNoCell) continue;        // no conversion of a NaN to int
+      const float az = detail::fast_atan2(dy[j], dx[j]) + kPi;  // [0, 2 pi]
+      const float el = detail::fast_atan2(dz[j], horizontal) + 0.5f * kPi;  // [0, pi]
+      cells[j] = cell_at(static_cast<int>(std::min(az * inv_az_, static_cast<float>(cols_ - 1))),
+                         static_cast<int>(std::min(el * inv_el_, static_cast<float>(rows_ - 1))),
+                         ranges[j]);
+    }
+    for (std::size_t k = 0; k < n; ++k)
+      if (cells[k] != kNoCell) dlivo::prefetch(&nearest_[cells[k]]);
+  }
+
+  /// The nearest return of cell c (from cells_of): its range [m], 0 when the cell holds no
+  /// return or c is kNoCell; the return itself in `where`.
+  float nearest_in(std::uint32_t c, Eigen::Vector3f* where = nullptr) const {
     if (c == kNoCell || nearest_[c] == kEmpty) return 0.0f;
     if (where != nullptr) *where = point_[c];
     return nearest_[c];
   }
 
-  const Eigen::Vector3f& origin() const { return origin_; }
-  std::size_t occupied_cells() const { return touched_.size(); }
-  int cols() const { return cols_; }
-  int rows() const { return rows_; }
+  const Eigen::Vector3f& origin() const {
+    return origin_;
+  }
+  std::size_t occupied_cells() const {
+    return touched_.size();
+  }
+  int cols() const {
+    return cols_;
+  }
+  int rows() const {
+    return rows_;
+  }
 
  private:
   static constexpr float kEmpty = 3.0e38f;
-  static constexpr std::uint32_t kNoCell = 0xffffffffu;
+  static constexpr float kPi = 3.14159265359f;
 
-  std::uint32_t cell_of(const Eigen::Vector3f& p, float& range) const {
-    const Eigen::Vector3f d = p - origin_;
-    const float horizontal = std::sqrt(d.x() * d.x() + d.y() * d.y());
-    range = std::sqrt(horizontal * horizontal + d.z() * d.z());
+  std::uint32_t cell_at(int row, int col, float range) const {
     if (!(range > 1e-3f) || !(range < 1e6f)) return kNoCell;  // also rejects NaN
-    constexpr float kPi = 3.14159265359f;
-    const float az = detail::fast_atan2(d.y(), d.x()) + kPi;              // [0, 2 pi]
-    const float el = detail::fast_atan2(d.z(), horizontal) + 0.5f * kPi;  // [0, pi]
-    const int col = std::min(static_cast<int>(az * inv_az_), cols_ - 1);
-    const int row = std::min(static_cast<int>(el * inv_el_), rows_ - 1);
     return static_cast<std::uint32_t>(row) * static_cast<std::uint32_t>(cols_) +
            static_cast<std::uint32_t>(col);
   }
@@ -14125,13 +14221,26 @@ class VisibilityFilter {
     image_.build(origin, returns, n);
     VisibilityFrameStats stats;
     const int early = settings_.early_accept;
-    for (std::size_t i = head_; i < entries_.size(); ++i) {
-      Entry& e = entries_[i];
-      if (e.decided || e.frame == frame_) continue;
-      vote(e);
-      if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
-      // Without keep_unseen a point seen through can never be kept: decided now, not waited on.
-      if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
+    // In batches: the cells of a batch's points are computed four at a time and their slots
+    // fetched together, then the points vote in order.
+    constexpr std::size_t kBatch = RangeImage::kBatch;
+    std::size_t batch[kBatch];
+    std::uint32_t cells[kBatch];
+    float ranges[kBatch];
+    for (std::size_t i = head_; i < entries_.size();) {
+      std::size_t m = 0;
+      for (; i < entries_.size() && m < kBatch; ++i)
+        if (!entries_[i].decided && entries_[i].frame != frame_) batch[m++] = i;
+      image_.cells_of([&](std::size_t j) -> const Eigen::Vector3f& { return entries_[batch[j]].p; },
+                      m, cells, ranges);
+      for (std::size_t j = 0; j < m; ++j) {
+        Entry& e = entries_[batch[j]];
+        vote(e, cells[j], ranges[j]);
+        if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
+        // Without keep_unseen a point seen through can never be kept: decided now, not waited
+        // on.
+        if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
+      }
     }
     ++frame_;
     while (head_ < entries_.size() &&
@@ -14180,10 +14289,10 @@ class VisibilityFilter {
     bool decided;  ///< released early; waits only for its turn to leave the buffer
   };
 
-  void vote(Entry& e) const {
-    float range = 0.0f;
+  /// The vote of this frame's scan on e, whose cell and range cells_of() gave.
+  void vote(Entry& e, std::uint32_t cell, float range) const {
     Eigen::Vector3f m = Eigen::Vector3f::Zero();
-    const float nearest = image_.nearest_return(e.p, range, &m);
+    const float nearest = image_.nearest_in(cell, &m);
     if (nearest <= 0.0f || range > static_cast<float>(settings_.max_range)) return;
     const auto beyond = static_cast<float>(settings_.margin_absolute +
                                            settings_.margin_relative * static_cast<double>(range));

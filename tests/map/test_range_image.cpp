@@ -1,11 +1,17 @@
 // RangeImage: the direction cells of a scan and their nearest return; the fast atan2 against
-// the standard one.
+// the standard one and its four-lane form against the one-lane one; batched cells.
 #include <doctest/doctest.h>
 #include <dlivo/map/range_image.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 using dlivo::map::RangeImage;
 
@@ -74,4 +80,73 @@ TEST_CASE("a new build forgets the previous scan; invalid returns are skipped") 
 TEST_CASE("range image settings are checked") {
   CHECK_THROWS(RangeImage({0.0, 1.0}));
   CHECK_THROWS(RangeImage({1.0, 95.0}));
+}
+
+TEST_CASE("the four-lane atan2 agrees with the one-lane one") {
+#if defined(__SSE2__)
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+  std::vector<float> ys, xs;
+  for (int i = 0; i < 4000; ++i) ys.push_back(u(rng)), xs.push_back(u(rng));
+  for (const float v : {0.0f, -0.0f, 1.0f, -1.0f, 1e-30f}) {  // axes, signed zeros, diagonals
+    for (const float w : {0.0f, -0.0f, 2.0f, -2.0f, 1.0f, -1.0f}) ys.push_back(v), xs.push_back(w);
+  }
+  while (ys.size() % 4 != 0) ys.push_back(0.0f), xs.push_back(0.0f);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < ys.size(); i += 4) {
+    alignas(16) float out[4];
+    _mm_store_ps(out, dlivo::map::detail::fast_atan2_4(_mm_loadu_ps(&ys[i]), _mm_loadu_ps(&xs[i])));
+    for (std::size_t l = 0; l < 4; ++l)
+      worst = std::max(
+          worst,
+          std::abs(double(out[l]) - double(dlivo::map::detail::fast_atan2(ys[i + l], xs[i + l]))));
+  }
+  CHECK(worst < 1e-6);  // equal without FMA contraction of the one-lane polynomial
+#endif
+}
+
+TEST_CASE("batched cells are the direction cells of the points") {
+  // Against std::atan2 in double, away from cell edges (where the fast atan2's 1e-4 rad may
+  // cross them): a lane mix-up, a swapped row and column or a wrong clamp would show.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-20.0f, 20.0f);
+  const dlivo::map::RangeImageSettings settings{0.5, 1.5};
+  RangeImage image(settings);
+  const Eigen::Vector3f origin(1.0f, -2.0f, 0.5f);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 3000; ++i) points.emplace_back(u(rng), u(rng), 0.3f * u(rng));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  points.push_back(origin);                                      // no direction
+  points.emplace_back(nan, 0.0f, 0.0f);                          // not finite
+  points.push_back(origin + Eigen::Vector3f(0.0f, 0.0f, 4.0f));  // the pole
+  image.build(origin, points.data(), 0);                         // sets the origin
+  const double pi = 3.14159265358979323846, deg = pi / 180.0;
+  std::size_t compared = 0;
+  for (std::size_t first = 0; first < points.size(); first += RangeImage::kBatch) {
+    const std::size_t m = std::min(RangeImage::kBatch, points.size() - first);
+    std::uint32_t cells[RangeImage::kBatch];
+    float ranges[RangeImage::kBatch];
+    image.cells_of([&](std::size_t j) -> const Eigen::Vector3f& { return points[first + j]; }, m,
+                   cells, ranges);
+    for (std::size_t j = 0; j < m; ++j) {
+      const Eigen::Vector3d d = (points[first + j] - origin).cast<double>();
+      const double range = d.norm();
+      if (!(range > 1e-3)) {
+        CHECK(cells[j] == RangeImage::kNoCell);
+        continue;
+      }
+      CHECK(ranges[j] == doctest::Approx(range).epsilon(1e-6));
+      const double col = (std::atan2(d.y(), d.x()) + pi) / (settings.azimuth_resolution * deg);
+      const double row = (std::atan2(d.z(), std::hypot(d.x(), d.y())) + 0.5 * pi) /
+                         (settings.elevation_resolution * deg);
+      auto near_edge = [](double v) { return std::abs(v - std::round(v)) < 0.05; };
+      if (near_edge(col) || near_edge(row)) continue;
+      const auto expected = static_cast<std::uint32_t>(
+          std::min(static_cast<int>(row), image.rows() - 1) * image.cols() +
+          std::min(static_cast<int>(col), image.cols() - 1));
+      CHECK(cells[j] == expected);
+      ++compared;
+    }
+  }
+  CHECK(compared > 2000);
 }

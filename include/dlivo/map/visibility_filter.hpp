@@ -105,13 +105,26 @@ class VisibilityFilter {
     image_.build(origin, returns, n);
     VisibilityFrameStats stats;
     const int early = settings_.early_accept;
-    for (std::size_t i = head_; i < entries_.size(); ++i) {
-      Entry& e = entries_[i];
-      if (e.decided || e.frame == frame_) continue;
-      vote(e);
-      if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
-      // Without keep_unseen a point seen through can never be kept: decided now, not waited on.
-      if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
+    // In batches: the cells of a batch's points are computed four at a time and their slots
+    // fetched together, then the points vote in order.
+    constexpr std::size_t kBatch = RangeImage::kBatch;
+    std::size_t batch[kBatch];
+    std::uint32_t cells[kBatch];
+    float ranges[kBatch];
+    for (std::size_t i = head_; i < entries_.size();) {
+      std::size_t m = 0;
+      for (; i < entries_.size() && m < kBatch; ++i)
+        if (!entries_[i].decided && entries_[i].frame != frame_) batch[m++] = i;
+      image_.cells_of([&](std::size_t j) -> const Eigen::Vector3f& { return entries_[batch[j]].p; },
+                      m, cells, ranges);
+      for (std::size_t j = 0; j < m; ++j) {
+        Entry& e = entries_[batch[j]];
+        vote(e, cells[j], ranges[j]);
+        if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
+        // Without keep_unseen a point seen through can never be kept: decided now, not waited
+        // on.
+        if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
+      }
     }
     ++frame_;
     while (head_ < entries_.size() &&
@@ -160,10 +173,10 @@ class VisibilityFilter {
     bool decided;  ///< released early; waits only for its turn to leave the buffer
   };
 
-  void vote(Entry& e) const {
-    float range = 0.0f;
+  /// The vote of this frame's scan on e, whose cell and range cells_of() gave.
+  void vote(Entry& e, std::uint32_t cell, float range) const {
     Eigen::Vector3f m = Eigen::Vector3f::Zero();
-    const float nearest = image_.nearest_return(e.p, range, &m);
+    const float nearest = image_.nearest_in(cell, &m);
     if (nearest <= 0.0f || range > static_cast<float>(settings_.max_range)) return;
     const auto beyond = static_cast<float>(settings_.margin_absolute +
                                            settings_.margin_relative * static_cast<double>(range));
