@@ -1692,9 +1692,9 @@ struct PendingEntry {
   int retries = 0;                                   ///< re-evaluations so far
   std::size_t member_begin = 0;                      ///< into the member array
   std::size_t member_count = 0;
-  /// Bookkeeping of the evaluator: the neighbours a re-evaluation found when it came back
-  /// short (-1: none did yet), and the end time of the newest scan then [s]. The map has
-  /// changed since only by the scans ending at or after that time.
+  /// Bookkeeping of the evaluator: the neighbours its last reading found when it came back
+  /// short (-1: it did not, or the entry moved since), and the end time of the newest scan
+  /// then [s]. The map has changed since only by the scans ending at or after that time.
   int short_found = -1;
   double short_since = 0.0;
 };
@@ -1744,7 +1744,6 @@ class DelayedQueue {
       compact_front();
     PendingEntry e = entry;
     e.retries = 0;
-    e.short_found = -1;  // its first reading came before its scan's correction moved it
     e.member_begin = members_.size();
     e.member_count = n;
     for (std::size_t i = 0; i < n; ++i) members_.push_back(members[i]);
@@ -1803,6 +1802,7 @@ class DelayedQueue {
       if (e.scan_id != scan_id) break;
       e.q = R * e.q + t;
       e.origin = R * e.origin + t;
+      e.short_found = -1;  // read where it no longer is
       for (std::size_t m = 0; m < e.member_count; ++m) {
         PendingMember& pm = members_[e.member_begin + m];
         pm.p = R * pm.p + t;
@@ -4061,6 +4061,7 @@ class DynamicDetector {
     }
     for (auto* v : {&valid_, &evidence_static_}) v->reserve(n);
     cell_state_.reserve(n);
+    cell_short_.reserve(n);
     rep_.reserve(n);
     seeds_.reserve(n);
     order_.reserve(n);
@@ -4235,8 +4236,13 @@ class DynamicDetector {
         released_);
   }
 
-  /// A re-evaluation's decision, and the neighbours it found if it came back short of K from
-  /// a search (-1 otherwise): the next frame may then skip the search (stays_short).
+  /// The neighbours a reading found if it came back short of K from a search, -1 otherwise:
+  /// the next frame may then skip the search of its point (stays_short).
+  static int short_count(const PointEvaluation& ev) {
+    return ev.searched && ev.reason == Reason::kTooFewNeighbours ? ev.neighbours : -1;
+  }
+
+  /// A re-evaluation's decision, and its short_count.
   struct QueuedDecision {
     Decision decision = Decision::kRetry;
     int short_found = -1;
@@ -4262,10 +4268,7 @@ class DynamicDetector {
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown) {
-      const bool short_read = ev.searched && ev.reason == Reason::kTooFewNeighbours;
-      return {Decision::kRetry, short_read ? ev.neighbours : -1};
-    }
+    if (ev.state == PointState::kUnknown) return {Decision::kRetry, short_count(ev)};
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
   }
@@ -4292,6 +4295,7 @@ class DynamicDetector {
         if (valid_[i]) rep_.push_back(static_cast<std::uint32_t>(i));
     }
     cell_state_.resize(rep_.size());
+    cell_short_.assign(rep_.size(), -1);
     seeds_.clear();
     for (int l = 1; l <= levels; ++l)  // each level's voxels are its finer level's, halved
       coarse_[l - 1].grid.build_parent(l == 1 ? scan_grid_ : coarse_[l - 2].grid);
@@ -4321,6 +4325,7 @@ class DynamicDetector {
       ++stats_.queries;
       if (downsample_) record(0, scan_grid_.cell_key(c), ev.state);
       cell_state_[c] = ev.state;
+      cell_short_[c] = short_count(ev);
       ++stats_.reasons[static_cast<int>(ev.reason)];
     }
     for (std::size_t c = 0; c < rep_.size(); ++c)
@@ -4531,6 +4536,8 @@ class DynamicDetector {
       e.q = scan.points[rep_[c]];
       e.t = scan.times[rep_[c]];
       e.origin = origin;
+      e.short_found = cell_short_[c];  // unless a correction moves the entry before its retry
+      e.short_since = map_.newest_end_time();
       queue_.push(e, members_.data(), members_.size(), released_);
     }
   }
@@ -4573,6 +4580,7 @@ class DynamicDetector {
   CoarseLevel coarse_[kMaxCoarseLevels];
   std::vector<std::uint8_t> valid_, evidence_static_;
   std::vector<PointState> cell_state_;
+  std::vector<int> cell_short_;  ///< short_count of each cell's reading (-1: none)
   std::vector<std::uint32_t> rep_, seeds_, order_;
   search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "scene_fixture.hpp"
@@ -239,12 +240,15 @@ TEST_CASE("a sparse spot at rest is static at its last retry; a sparse mover is 
 
 TEST_CASE("skipping the searches of queued points still short changes no decision") {
   // A walking sensor, sparse columns (far walls short of K for their whole wait), two walkers,
-  // and a pose correction after every frame: the counts of the newest points that decide a
-  // skip must see the corrected scans and never miss a neighbour the search would find.
+  // and a pose correction of up to 20 cm after every frame: the counts of the newest points
+  // that decide a skip must see the corrected scans and never miss a neighbour the search
+  // would find, and a reading taken before its point moved must not bound its retry.
   dlivo_test::Scene scene = room();
   scene.movers.push_back(dlivo_test::walker({-3.0, 2.0}, {3.0, 0.5}, 1.2, 0.0));
   scene.movers.push_back(dlivo_test::walker({3.0, -2.0}, {-2.5, -1.0}, 0.8, 0.3));
-  for (const bool sparse_read : {true, false}) {
+  // Without corrections (known poses) a point's first reading bounds its first retry too.
+  for (const auto& [sparse_read, corrected] :
+       {std::pair{true, true}, std::pair{false, true}, std::pair{true, false}}) {
     DetectorSettings with, without;
     with.read_sparse_at_last_retry = without.read_sparse_at_last_retry = sparse_read;
     without.skip_short_retries = false;
@@ -270,12 +274,13 @@ TEST_CASE("skipping the searches of queued points still short changes no decisio
       Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
       delta.linear() =
           Eigen::AngleAxisd(0.004 * u(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      delta.translation() = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.01 * u(rng));
+      delta.translation() = Eigen::Vector3d(0.2 * u(rng), 0.2 * u(rng), 0.05 * u(rng));
+      if (!corrected) continue;
       a.correct_current(delta);
       b.correct_current(delta);
     }
-    MESSAGE("sparse read " << sparse_read << ": " << skipped << " searches skipped, " << released
-                           << " late decisions");
+    MESSAGE("sparse read " << sparse_read << ", corrected " << corrected << ": " << skipped
+                           << " searches skipped, " << released << " late decisions");
     CHECK(differ == 0);
     CHECK(skipped > 200);
     CHECK(released > 1000);

@@ -43,9 +43,9 @@ struct PendingEntry {
   int retries = 0;                                   ///< re-evaluations so far
   std::size_t member_begin = 0;                      ///< into the member array
   std::size_t member_count = 0;
-  /// Bookkeeping of the evaluator: the neighbours a re-evaluation found when it came back
-  /// short (-1: none did yet), and the end time of the newest scan then [s]. The map has
-  /// changed since only by the scans ending at or after that time.
+  /// Bookkeeping of the evaluator: the neighbours its last reading found when it came back
+  /// short (-1: it did not, or the entry moved since), and the end time of the newest scan
+  /// then [s]. The map has changed since only by the scans ending at or after that time.
   int short_found = -1;
   double short_since = 0.0;
 };
@@ -95,7 +95,6 @@ class DelayedQueue {
       compact_front();
     PendingEntry e = entry;
     e.retries = 0;
-    e.short_found = -1;  // its first reading came before its scan's correction moved it
     e.member_begin = members_.size();
     e.member_count = n;
     for (std::size_t i = 0; i < n; ++i) members_.push_back(members[i]);
@@ -154,6 +153,7 @@ class DelayedQueue {
       if (e.scan_id != scan_id) break;
       e.q = R * e.q + t;
       e.origin = R * e.origin + t;
+      e.short_found = -1;  // read where it no longer is
       for (std::size_t m = 0; m < e.member_count; ++m) {
         PendingMember& pm = members_[e.member_begin + m];
         pm.p = R * pm.p + t;

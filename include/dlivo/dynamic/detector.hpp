@@ -97,6 +97,7 @@ class DynamicDetector {
     }
     for (auto* v : {&valid_, &evidence_static_}) v->reserve(n);
     cell_state_.reserve(n);
+    cell_short_.reserve(n);
     rep_.reserve(n);
     seeds_.reserve(n);
     order_.reserve(n);
@@ -271,8 +272,13 @@ class DynamicDetector {
         released_);
   }
 
-  /// A re-evaluation's decision, and the neighbours it found if it came back short of K from
-  /// a search (-1 otherwise): the next frame may then skip the search (stays_short).
+  /// The neighbours a reading found if it came back short of K from a search, -1 otherwise:
+  /// the next frame may then skip the search of its point (stays_short).
+  static int short_count(const PointEvaluation& ev) {
+    return ev.searched && ev.reason == Reason::kTooFewNeighbours ? ev.neighbours : -1;
+  }
+
+  /// A re-evaluation's decision, and its short_count.
   struct QueuedDecision {
     Decision decision = Decision::kRetry;
     int short_found = -1;
@@ -298,10 +304,7 @@ class DynamicDetector {
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown) {
-      const bool short_read = ev.searched && ev.reason == Reason::kTooFewNeighbours;
-      return {Decision::kRetry, short_read ? ev.neighbours : -1};
-    }
+    if (ev.state == PointState::kUnknown) return {Decision::kRetry, short_count(ev)};
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
   }
@@ -328,6 +331,7 @@ class DynamicDetector {
         if (valid_[i]) rep_.push_back(static_cast<std::uint32_t>(i));
     }
     cell_state_.resize(rep_.size());
+    cell_short_.assign(rep_.size(), -1);
     seeds_.clear();
     for (int l = 1; l <= levels; ++l)  // each level's voxels are its finer level's, halved
       coarse_[l - 1].grid.build_parent(l == 1 ? scan_grid_ : coarse_[l - 2].grid);
@@ -357,6 +361,7 @@ class DynamicDetector {
       ++stats_.queries;
       if (downsample_) record(0, scan_grid_.cell_key(c), ev.state);
       cell_state_[c] = ev.state;
+      cell_short_[c] = short_count(ev);
       ++stats_.reasons[static_cast<int>(ev.reason)];
     }
     for (std::size_t c = 0; c < rep_.size(); ++c)
@@ -567,6 +572,8 @@ class DynamicDetector {
       e.q = scan.points[rep_[c]];
       e.t = scan.times[rep_[c]];
       e.origin = origin;
+      e.short_found = cell_short_[c];  // unless a correction moves the entry before its retry
+      e.short_since = map_.newest_end_time();
       queue_.push(e, members_.data(), members_.size(), released_);
     }
   }
@@ -609,6 +616,7 @@ class DynamicDetector {
   CoarseLevel coarse_[kMaxCoarseLevels];
   std::vector<std::uint8_t> valid_, evidence_static_;
   std::vector<PointState> cell_state_;
+  std::vector<int> cell_short_;  ///< short_count of each cell's reading (-1: none)
   std::vector<std::uint32_t> rep_, seeds_, order_;
   search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;
