@@ -9,12 +9,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
-#include <unordered_map>
 #include <vector>
 
 #include <dlivo/core/types.hpp>
 #include <dlivo/io/png.hpp>
 #include <dlivo/map/colored_map.hpp>
+#include <dlivo/search/voxel_hash.hpp>
 
 namespace dlivo_run {
 
@@ -35,17 +35,19 @@ class MapPreview {
 
   void add_point(const dlivo::map::ColoredPoint& point) {
     if (trajectory_.empty() || point.p.z() > z_cut_) return;
-    const std::int64_t key = key_of(point.p.x(), point.p.y());
-    auto it = cells_.find(key);
-    if (it == cells_.end()) {
+    // Cells are 32-bit keys: a point millions of metres out is no part of a picture.
+    if (!(std::abs(point.p.x()) < kMaxCoordinate && std::abs(point.p.y()) < kMaxCoordinate)) return;
+    const dlivo::VoxelKey key = key_of(point.p.x(), point.p.y());
+    const Cell fresh{point.p.z(), point.rgb, point.camera_colored()};
+    if (cells_.find(key) == nullptr) {
       if (cells_.size() >= max_cells_) return;
-      cells_.emplace(key, Cell{point.p.z(), point.rgb, point.camera_colored()});
+      cells_.try_emplace(key, fresh);
       return;
     }
-    Cell& c = it->second;
+    Cell& c = *cells_.try_emplace(key, fresh).first;
     const bool better = (point.camera_colored() && !c.camera) ||
                         (point.camera_colored() == c.camera && point.p.z() > c.z);
-    if (better) c = Cell{point.p.z(), point.rgb, point.camera_colored()};
+    if (better) c = fresh;
   }
 
   /// Writes the picture (at most `max_pixels` on its longer side). False with nothing to draw.
@@ -56,11 +58,11 @@ class MapPreview {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-    for (const auto& [key, c] : cells_) {
+    cells_.for_each([&](const dlivo::VoxelKey& key, const Cell&) {
       const Eigen::Vector2d p = centre_of(key);
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
-    }
+    });
     lo -= Eigen::Vector2d::Constant(1.0);
     hi += Eigen::Vector2d::Constant(1.0);
     const double extent = std::max(hi.x() - lo.x(), hi.y() - lo.y());
@@ -75,12 +77,12 @@ class MapPreview {
       return Eigen::Vector2d((p.x() - lo.x()) * px_per_m, (hi.y() - p.y()) * px_per_m);
     };
     const int size = std::max(1, static_cast<int>(std::lround(cell_ * px_per_m)));
-    for (const auto& [key, c] : cells_) {
+    cells_.for_each([&](const dlivo::VoxelKey& key, const Cell& c) {
       const Eigen::Vector2d u = to_px(centre_of(key));
       const int x0 = static_cast<int>(u.x()) - size / 2, y0 = static_cast<int>(u.y()) - size / 2;
       for (int y = y0; y < y0 + size; ++y)
         for (int x = x0; x < x0 + size; ++x) put(img, x, y, c.rgb);
-    }
+    });
     for (std::size_t i = 1; i < trajectory_.size(); ++i)
       line(img, to_px(trajectory_[i - 1]), to_px(trajectory_[i]), {255, 40, 40});
     const Eigen::Vector2d start = to_px(trajectory_.front());
@@ -100,18 +102,14 @@ class MapPreview {
     bool camera;
   };
 
-  std::int64_t key_of(double x, double y) const {
-    const auto ix = static_cast<std::int64_t>(std::floor(x / cell_));
-    const auto iy = static_cast<std::int64_t>(std::floor(y / cell_));
-    // Shift as unsigned: a left shift of a negative signed value is undefined.
-    const auto hi = static_cast<std::uint64_t>(ix) << 32;
-    const auto lo = static_cast<std::uint64_t>(iy) & 0xffffffffULL;
-    return static_cast<std::int64_t>(hi | lo);
+  static constexpr double kMaxCoordinate = 1e6;  ///< [m]
+
+  dlivo::VoxelKey key_of(double x, double y) const {
+    return {static_cast<std::int32_t>(std::floor(x / cell_)),
+            static_cast<std::int32_t>(std::floor(y / cell_)), 0};
   }
-  Eigen::Vector2d centre_of(std::int64_t key) const {
-    const auto ix = static_cast<std::int64_t>(key >> 32);
-    const auto iy = static_cast<std::int64_t>(static_cast<std::int32_t>(key & 0xffffffff));
-    return {(static_cast<double>(ix) + 0.5) * cell_, (static_cast<double>(iy) + 0.5) * cell_};
+  Eigen::Vector2d centre_of(const dlivo::VoxelKey& key) const {
+    return {(static_cast<double>(key.x) + 0.5) * cell_, (static_cast<double>(key.y) + 0.5) * cell_};
   }
 
   static void put(dlivo::Image& img, int x, int y, const std::array<std::uint8_t, 3>& rgb) {
@@ -137,7 +135,7 @@ class MapPreview {
   double cell_, margin_;
   std::size_t max_cells_;
   double z_cut_ = std::numeric_limits<double>::infinity();
-  std::unordered_map<std::int64_t, Cell> cells_;
+  dlivo::search::VoxelHashMap<Cell> cells_;  ///< a flat table: one lookup per map point
   std::vector<Eigen::Vector2d> trajectory_;
 };
 
