@@ -39,15 +39,17 @@ class MapPreview {
     if (!(std::abs(point.p.x()) < kMaxCoordinate && std::abs(point.p.y()) < kMaxCoordinate)) return;
     const dlivo::VoxelKey key = key_of(point.p.x(), point.p.y());
     const Cell fresh{point.p.z(), point.rgb, point.camera_colored()};
-    if (cells_.find(key) == nullptr) {
-      if (cells_.size() >= max_cells_) return;
-      cells_.try_emplace(key, fresh);
-      return;
+    Cell* c = nullptr;
+    if (cells_.size() < max_cells_) {
+      const auto [slot, inserted] = cells_.try_emplace(key, fresh);
+      if (inserted) return;
+      c = slot;
+    } else if ((c = cells_.find(key)) == nullptr) {
+      return;  // a new cell, but the picture holds max_cells already
     }
-    Cell& c = *cells_.try_emplace(key, fresh).first;
-    const bool better = (point.camera_colored() && !c.camera) ||
-                        (point.camera_colored() == c.camera && point.p.z() > c.z);
-    if (better) c = fresh;
+    const bool better = (point.camera_colored() && !c->camera) ||
+                        (point.camera_colored() == c->camera && point.p.z() > c->z);
+    if (better) *c = fresh;
   }
 
   /// Writes the picture (at most `max_pixels` on its longer side). False with nothing to draw.

@@ -53,3 +53,20 @@ TEST_CASE("the map preview keeps the best colour per cell and draws it in place"
   CHECK(pixel(img, 30, 26) == std::array<std::uint8_t, 3>{40, 255, 40});  // the start
   CHECK(pixel(img, 20, 5) == std::array<std::uint8_t, 3>{24, 24, 24});    // background
 }
+
+TEST_CASE("a full map preview still updates its cells and takes no new ones") {
+  dlivo_run::MapPreview preview(0.5, 0.8, 1);  // room for one cell
+  preview.add_pose(Eigen::Vector3d::Zero());
+  preview.add_point(point(0.1f, 0.1f, 0.0f, 10, 10, 10, false));
+  preview.add_point(point(3.1f, 0.1f, 0.0f, 20, 20, 20, false));  // a second cell: no room
+  preview.add_point(point(0.2f, 0.2f, 0.3f, 30, 30, 30, true));   // the first cell, better
+  CHECK(preview.cells() == 1);
+  const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                     ("dlivo_preview_full_" + std::to_string(getpid()) + ".png");
+  REQUIRE(preview.write(file));
+  const dlivo::Image img = dlivo::io::read_png(file);
+  std::filesystem::remove(file);
+  // Cell centre (0.25, 0.25), the pose at the origin: x -1 .. 1.25, y -1 .. 1.25 m, 8 px/m.
+  REQUIRE(img.width == 18);
+  CHECK(pixel(img, 10, 6) == std::array<std::uint8_t, 3>{30, 30, 30});  // clear of the start
+}

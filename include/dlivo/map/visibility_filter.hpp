@@ -121,8 +121,7 @@ class VisibilityFilter {
         Entry& e = entries_[batch[j]];
         vote(e, cells[j], ranges[j]);
         if (early > 0 && e.seen >= early && e.through == 0) release(e, true, kept, dropped, stats);
-        // Without keep_unseen a point seen through can never be kept: decided now, not waited
-        // on.
+        // Without keep_unseen a point seen through can never be kept: it is decided now.
         if (!settings_.keep_unseen && e.through > 0) release(e, false, kept, dropped, stats);
       }
     }
