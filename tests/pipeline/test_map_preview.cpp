@@ -19,6 +19,15 @@ dlivo::map::ColoredPoint point(float x, float y, float z, std::uint8_t r, std::u
   p.color_stamp_ns = camera ? 5 : 0;
   return p;
 }
+/// The preview as written to a PNG file and read back (the file is removed again).
+dlivo::Image written(const dlivo_run::MapPreview& preview, const std::string& name) {
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / (name + "_" + std::to_string(getpid()) + ".png");
+  REQUIRE(preview.write(file));
+  dlivo::Image img = dlivo::io::read_png(file);
+  std::filesystem::remove(file);
+  return img;
+}
 std::array<std::uint8_t, 3> pixel(const dlivo::Image& img, int x, int y) {
   const std::size_t i = (static_cast<std::size_t>(y) * img.width + x) * 3;
   return {img.data[i], img.data[i + 1], img.data[i + 2]};
@@ -39,11 +48,7 @@ TEST_CASE("the map preview keeps the best colour per cell and draws it in place"
   preview.add_point(point(1.0e7f, 0.0f, 0.0f, 1, 2, 3, false));  // beyond any cell key
   CHECK(preview.cells() == 2);
 
-  const std::filesystem::path file = std::filesystem::temp_directory_path() /
-                                     ("dlivo_preview_" + std::to_string(getpid()) + ".png");
-  REQUIRE(preview.write(file));
-  const dlivo::Image img = dlivo::io::read_png(file);
-  std::filesystem::remove(file);
+  const dlivo::Image img = written(preview, "dlivo_preview");
   // Cell centres (1.25, 0.25) and (-2.75, 2.25), the pose at the origin: the picture spans
   // x -3.75 .. 2.25 and y -1 .. 3.25 m at 8 px/m (4 x 4 pixels per cell).
   REQUIRE(img.width == 48);
@@ -61,11 +66,7 @@ TEST_CASE("a full map preview still updates its cells and takes no new ones") {
   preview.add_point(point(3.1f, 0.1f, 0.0f, 20, 20, 20, false));  // a second cell: no room
   preview.add_point(point(0.2f, 0.2f, 0.3f, 30, 30, 30, true));   // the first cell, better
   CHECK(preview.cells() == 1);
-  const std::filesystem::path file = std::filesystem::temp_directory_path() /
-                                     ("dlivo_preview_full_" + std::to_string(getpid()) + ".png");
-  REQUIRE(preview.write(file));
-  const dlivo::Image img = dlivo::io::read_png(file);
-  std::filesystem::remove(file);
+  const dlivo::Image img = written(preview, "dlivo_preview_full");
   // Cell centre (0.25, 0.25), the pose at the origin: x -1 .. 1.25, y -1 .. 1.25 m, 8 px/m.
   REQUIRE(img.width == 18);
   CHECK(pixel(img, 10, 6) == std::array<std::uint8_t, 3>{30, 30, 30});  // clear of the start
