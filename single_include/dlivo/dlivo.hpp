@@ -9856,6 +9856,7 @@ inline std::vector<std::string> health_warnings(const EstimatorHealth& h) {
 // Jacobians and the weighted normal equations the iterated filter update consumes.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -9979,6 +9980,7 @@ Plane<Scalar> fit_plane(const Points& points, std::size_t n, const PlaneFitSetti
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -10090,6 +10092,15 @@ struct VoxelMapSettings {
   int search_ring = 1;
 };
 
+namespace detail {
+/// A number no map state has carried before: each change of any map draws a new one, so two
+/// equal revisions mean the same contents (a copy included).
+inline std::uint64_t next_map_revision() {
+  static std::atomic<std::uint64_t> last{0};
+  return last.fetch_add(1, std::memory_order_relaxed) + 1;
+}
+}  // namespace detail
+
 /// A map point returned by a neighbour query.
 struct Neighbor {
   Eigen::Vector3f p = Eigen::Vector3f::Zero();  ///< world position [m]
@@ -10121,6 +10132,9 @@ class VoxelMap {
   std::size_t num_voxels() const { return size_; }
   std::size_t num_points() const { return num_points_; }
   bool empty() const { return num_points_ == 0; }
+  /// Changes whenever the map may have changed (insert, eviction, clear) and is never shared
+  /// by two different contents: a result computed from the map stays valid while it is equal.
+  std::uint64_t revision() const { return revision_; }
 
   /// Heap memory held by the map [bytes], capacity included.
   std::size_t memory_bytes() const {
@@ -10141,6 +10155,7 @@ class VoxelMap {
     size_ = num_points_ = 0;
     head_ = tail_ = -1;
     have_sweep_ = false;
+    revision_ = detail::next_map_revision();
   }
 
   /// Inserts `count` world points (`point_of(i)` gives point i) observed from
@@ -10149,6 +10164,7 @@ class VoxelMap {
   template <typename PointOf>
   std::size_t insert(std::size_t count, PointOf&& point_of,
                      const Eigen::Vector3d& sensor_position) {
+    revision_ = detail::next_map_revision();
     maybe_sweep(sensor_position);
     std::size_t added = 0;
     const float spacing2 = static_cast<float>(s_.min_point_spacing * s_.min_point_spacing);
@@ -10271,21 +10287,27 @@ class VoxelMap {
 
   /// Radius around `query` inside which every map point lies in the searched voxel ring [m].
   float guaranteed_radius(const Eigen::Vector3f& query) const {
+    return face_distance(query) + static_cast<float>(s_.search_ring * s_.voxel_size) - 1e-5f;
+  }
+
+  /// Distance from `query` to the nearest face of its voxel, less 10 um for rounding [m]: a
+  /// query moved by less stays in its voxel, so knn() searches the same ring of voxels.
+  float face_distance(const Eigen::Vector3f& query) const {
     const VoxelKey base = voxel_key(query, inv_size_);
     const std::array<std::int32_t, 3> b{base.x, base.y, base.z};
-    float m = std::numeric_limits<float>::max();
+    double m = s_.voxel_size;
     for (int a = 0; a < 3; ++a) {
-      const float size = static_cast<float>(s_.voxel_size);
-      const float lo = std::clamp(query[a] - static_cast<float>(b[a] * s_.voxel_size), 0.0f, size);
-      const float hi = size - lo;
-      m = std::min(m, std::min(lo, hi));
+      const double lo =
+          std::clamp(static_cast<double>(query[a]) - b[a] * s_.voxel_size, 0.0, s_.voxel_size);
+      m = std::min(m, std::min(lo, s_.voxel_size - lo));
     }
-    return m + static_cast<float>(s_.search_ring * s_.voxel_size) - 1e-5f;
+    return static_cast<float>(m) - 1e-5f;
   }
 
   /// Drops every voxel whose centre is farther than `radius` from `centre`. Returns the number
   /// of voxels dropped.
   std::size_t evict_beyond(const Eigen::Vector3d& centre, double radius) {
+    revision_ = detail::next_map_revision();
     std::size_t dropped = 0;
     const double r2 = radius * radius;
     for (std::int32_t v = tail_; v >= 0;) {
@@ -10413,6 +10435,7 @@ class VoxelMap {
   std::int32_t head_ = -1, tail_ = -1;
   Eigen::Vector3d last_sweep_ = Eigen::Vector3d::Zero();
   bool have_sweep_ = false;
+  std::uint64_t revision_ = detail::next_map_revision();
 };
 
 }  // namespace dlivo::map
@@ -10480,6 +10503,14 @@ struct PoseNormalEquations {
 
 /// Associates body points with planes of a VoxelMap at a given pose and accumulates the
 /// normal equations. Buffers live in the object: after the first scan it allocates nothing.
+///
+/// Re-association at a nearby pose (the next iteration of the filter) reuses each point's last
+/// neighbourhood when it provably has not changed: the map is the same (its revision), the
+/// query stayed in its voxel (the same ring is searched), and it moved by less than half the
+/// gap between its k-th and (k+1)-th nearest map points (no other point can have overtaken
+/// one of the k). The plane fitted to them is then the one a new search would fit, and only
+/// the residual is evaluated again. Neighbourhoods are kept only while more than a quarter of
+/// the recent map states were associated more than once (reused_neighbourhoods() counts).
 class PointToPlane {
  public:
   using Settings = PointToPlaneSettings;
@@ -10502,34 +10533,33 @@ class PointToPlane {
     const double max_r = gate > 0.0 ? gate : s_.max_residual;
     eq_ = PoseNormalEquations{};
     matches_.clear();
+    reused_ = 0;
     if (matches_.capacity() < count) matches_.reserve(2 * count);  // headroom for larger scans
-    const int k = s_.num_neighbors;
-    const float max_d = static_cast<float>(s_.max_neighbor_distance);
+    if (cache_.capacity() < count) cache_.reserve(2 * count);
+    if (cache_.size() < count) cache_.resize(count);
+    note_association(map.revision());
     const double var0 = s_.point_noise * s_.point_noise;
     for (std::size_t i = 0; i < count; ++i) {
       const Eigen::Vector3d pb = point_of(i).template cast<double>();
       const Eigen::Vector3d pw = R * pb + p;
-      const int found = map.knn(pw.cast<float>(), k, max_d, neighbors_.data());
-      if (found < k) continue;
-      const map::Plane<double> plane = map::fit_plane<double>(
-          NeighborPositions{neighbors_.data()}, static_cast<std::size_t>(found), s_.plane);
-      if (!plane.valid) continue;
-      const double r = plane.signed_distance(pw);
-      const double var = var0 + plane.distance_variance(pw, s_.map_noise);
+      const map::Plane<double>* plane = neighbourhood_plane(map, cache_[i], pw.cast<float>());
+      if (plane == nullptr || !plane->valid) continue;
+      const double r = plane->signed_distance(pw);
+      const double var = var0 + plane->distance_variance(pw, s_.map_noise);
       if (std::abs(r) > max_r) continue;
       if (s_.max_residual_sigma > 0.0 &&
           r * r > s_.max_residual_sigma * s_.max_residual_sigma * var)
         continue;
-      const double w = (s_.weight_by_quality ? plane.quality : 1.0) / var;
-      const Eigen::Matrix<double, 1, 6> J = point_to_plane_jacobian<double>(pb, R, plane.normal);
+      const double w = (s_.weight_by_quality ? plane->quality : 1.0) / var;
+      const Eigen::Matrix<double, 1, 6> J = point_to_plane_jacobian<double>(pb, R, plane->normal);
       eq_.H.noalias() += w * J.transpose() * J;
       eq_.b.noalias() += (w * r) * J.transpose();
       eq_.cost += w * r * r;
       ++eq_.count;
       PlaneMatch m;
       m.point = static_cast<std::uint32_t>(i);
-      m.normal = plane.normal.cast<float>();
-      m.offset = static_cast<float>(plane.offset);
+      m.normal = plane->normal.cast<float>();
+      m.offset = static_cast<float>(plane->offset);
       m.residual = static_cast<float>(r);
       m.weight = static_cast<float>(w);
       matches_.push_back(m);
@@ -10540,6 +10570,8 @@ class PointToPlane {
   const PoseNormalEquations& normal_equations() const { return eq_; }
   /// The matches of the last associate() call.
   const std::vector<PlaneMatch>& matches() const { return matches_; }
+  /// Points of the last associate() call that kept their neighbourhood without a search.
+  std::size_t reused_neighbourhoods() const { return reused_; }
 
  private:
   /// Lets fit_plane read the neighbour positions in place.
@@ -10548,9 +10580,74 @@ class PointToPlane {
     const Eigen::Vector3f& operator[](std::size_t i) const { return n[i].p; }
   };
 
+  /// A point's last neighbourhood: where it was searched, how far the query may move and keep
+  /// the same k nearest map points, and the plane fitted to them.
+  struct Neighbourhood {
+    std::uint64_t revision = 0;  ///< of the map searched; another map state: search again
+    Eigen::Vector3f query = Eigen::Vector3f::Zero();
+    float slack = -1.0f;  ///< [m]; < 0: search again
+    map::Plane<double> plane;
+  };
+
+  /// The plane of the k nearest map points to `q` (nullptr: fewer than k within reach). While
+  /// neighbourhoods are kept, from `nb` when they cannot have changed since, else searched,
+  /// fitted and stored in `nb`; otherwise searched and fitted without touching `nb`.
+  const map::Plane<double>* neighbourhood_plane(const map::VoxelMap& map, Neighbourhood& nb,
+                                                const Eigen::Vector3f& q) {
+    const bool keep = keep_neighbourhoods();
+    if (keep && nb.revision == map.revision() && nb.slack > 0.0f &&
+        (q - nb.query).squaredNorm() < nb.slack * nb.slack) {
+      ++reused_;
+      return &nb.plane;
+    }
+    const int k = s_.num_neighbors;
+    const float max_d = static_cast<float>(s_.max_neighbor_distance);
+    // One neighbour more than the fit needs: its distance bounds how far q may move.
+    const int k_search = keep ? std::min(k + 1, map::VoxelMap::kMaxK) : k;
+    const int found = map.knn(q, k_search, max_d, neighbors_.data());
+    if (keep) {
+      nb.revision = map.revision();
+      nb.query = q;
+      nb.slack = -1.0f;
+    }
+    if (found < k) return nullptr;
+    map::Plane<double>& plane = keep ? nb.plane : scratch_;
+    plane = map::fit_plane<double>(NeighborPositions{neighbors_.data()},
+                                   static_cast<std::size_t>(k), s_.plane);
+    if (keep && k_search > k) {
+      const float d_k = std::sqrt(neighbors_[static_cast<std::size_t>(k - 1)].squared_distance);
+      // Without a (k+1)-th neighbour within max_d, the k must stay within max_d.
+      const float d_next =
+          found > k ? std::sqrt(neighbors_[static_cast<std::size_t>(k)].squared_distance) : max_d;
+      // 0.1 mm below the bounds, for the rounding of the float distances.
+      nb.slack = std::min(0.5f * (d_next - d_k), map.face_distance(q)) - 1e-4f;
+    }
+    return &plane;
+  }
+
+  /// Tracks how often a map state is associated more than once: the running share of map
+  /// states (scans) that were. Keeping neighbourhoods costs a search for one more neighbour
+  /// (about 5 %) and the stores, so they are kept only while re-associations are common.
+  void note_association(std::uint64_t revision) {
+    if (revision == last_revision_) {
+      repeated_ = true;
+      return;
+    }
+    if (last_revision_ != 0) repeat_share_ = 0.9 * repeat_share_ + (repeated_ ? 0.1 : 0.0);
+    last_revision_ = revision;
+    repeated_ = false;
+  }
+  bool keep_neighbourhoods() const { return repeat_share_ > 0.25; }
+
   Settings s_;
   std::array<map::Neighbor, map::VoxelMap::kMaxK> neighbors_{};
   std::vector<PlaneMatch> matches_;
+  std::vector<Neighbourhood> cache_;  ///< by point index
+  map::Plane<double> scratch_;        ///< the fit while neighbourhoods are not kept
+  std::size_t reused_ = 0;
+  std::uint64_t last_revision_ = 0;
+  bool repeated_ = false;
+  double repeat_share_ = 1.0;  ///< starts by keeping them
   PoseNormalEquations eq_;
 };
 

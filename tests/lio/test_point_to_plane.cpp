@@ -134,3 +134,88 @@ TEST_CASE("an empty map or empty scan gives an empty system") {
   bad.num_neighbors = 2;
   CHECK_THROWS_AS(dlivo::lio::PointToPlane{bad}, dlivo::Error);
 }
+
+TEST_CASE("re-association keeps unchanged neighbourhoods and equals a fresh search") {
+  Eigen::Isometry3d A = Eigen::Isometry3d::Identity();
+  A.translation() = Eigen::Vector3d(0.2, -0.3, 0.1);
+  const auto first = static_scan(A, 1, 0.01);
+  dlivo::map::VoxelMap map;
+  std::vector<Eigen::Vector3f> world;
+  for (const auto& p : first.body) world.push_back((A * p.cast<double>()).cast<float>());
+  map.insert(world, A.translation());
+  const auto second = static_scan(A, 2, 0.01);
+  auto point_of = [&](std::size_t i) -> const Eigen::Vector3f& { return second.body[i]; };
+
+  // A pose walking away in steps of 1.5 mm and 0.02 degrees: the kept neighbourhoods are
+  // judged against where they were searched, not against the previous step.
+  dlivo::lio::PointToPlane kept;
+  Eigen::Matrix3d R = A.linear();
+  Eigen::Vector3d p = A.translation();
+  std::size_t reused = 0, total = 0;
+  for (int step = 0; step < 40; ++step) {
+    const auto& eq = kept.associate(map, second.body.size(), point_of, R, p);
+    dlivo::lio::PointToPlane fresh;
+    const auto& ref = fresh.associate(map, second.body.size(), point_of, R, p);
+    CHECK(fresh.reused_neighbourhoods() == 0);
+    REQUIRE(kept.matches().size() == fresh.matches().size());
+    bool same = true;
+    for (std::size_t m = 0; m < kept.matches().size(); ++m) {
+      const auto& a = kept.matches()[m];
+      const auto& b = fresh.matches()[m];
+      same = same && a.point == b.point && (a.normal - b.normal).norm() < 1e-5f &&
+             std::abs(a.offset - b.offset) < 1e-5f && std::abs(a.residual - b.residual) < 1e-6f &&
+             std::abs(a.weight - b.weight) <= 1e-4f * b.weight;
+    }
+    CHECK(same);
+    CHECK((eq.H - ref.H).norm() <= 1e-6 * ref.H.norm());
+    CHECK((eq.b - ref.b).norm() <= 1e-6 * ref.b.norm() + 1e-9);
+    if (step > 0) reused += kept.reused_neighbourhoods();
+    total += second.body.size();
+    p += Eigen::Vector3d(0.0012, -0.0006, 0.0006);
+    R = R * exp_so3<double>(Eigen::Vector3d(0.0, 0.0, 0.00035));
+  }
+  MESSAGE("neighbourhoods kept: " << reused << " of " << total);
+  CHECK(reused > total / 10);
+
+  // A changed map invalidates every kept neighbourhood.
+  map.insert(std::vector<Eigen::Vector3f>{Eigen::Vector3f(50, 50, 50)}, A.translation());
+  kept.associate(map, second.body.size(), point_of, R, p);
+  CHECK(kept.reused_neighbourhoods() == 0);
+}
+
+TEST_CASE("a sparse map's neighbourhoods are searched again when the query leaves its voxel") {
+  // Neighbours farther than the voxel ring reaches: a query in the next voxel searches another
+  // ring and may find other neighbours, so crossing a voxel face must end the reuse.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<float> u(-4.0f, 4.0f);
+  std::vector<Eigen::Vector3f> world(2000);
+  for (auto& w : world) w = Eigen::Vector3f(u(rng), u(rng), 0.0f);  // sparse, on z = 0
+  dlivo::map::VoxelMapSettings ms;
+  ms.voxel_size = 0.25;  // the ring reaches 0.25 to 0.375 m, the tenth neighbour ~0.3 m
+  dlivo::map::VoxelMap map(ms);
+  map.insert(world, Eigen::Vector3d::Zero());
+  dlivo::lio::PointToPlaneSettings s;
+  s.max_neighbor_distance = 3.0;
+  s.plane.max_distance = 0.5;
+  std::vector<Eigen::Vector3f> body;
+  for (float x = -2.0f; x <= 2.0f; x += 0.173f)  // at every offset to the voxel faces
+    for (float y = -2.0f; y <= 2.0f; y += 0.131f) body.emplace_back(x, y, 0.01f);
+  auto point_of = [&](std::size_t i) -> const Eigen::Vector3f& { return body[i]; };
+  dlivo::lio::PointToPlane kept(s);
+  std::size_t reused = 0;
+  bool same = true;
+  for (int step = 0; step < 60; ++step) {
+    const Eigen::Vector3d p(0.004 * step, 0.0015 * step, 0.0);
+    kept.associate(map, body.size(), point_of, Eigen::Matrix3d::Identity(), p);
+    dlivo::lio::PointToPlane fresh(s);
+    fresh.associate(map, body.size(), point_of, Eigen::Matrix3d::Identity(), p);
+    reused += kept.reused_neighbourhoods();
+    same = same && kept.matches().size() == fresh.matches().size();
+    for (std::size_t m = 0; same && m < kept.matches().size(); ++m)
+      same = kept.matches()[m].point == fresh.matches()[m].point &&
+             std::abs(kept.matches()[m].weight - fresh.matches()[m].weight) <=
+                 1e-4f * fresh.matches()[m].weight;
+  }
+  CHECK(reused > 0);
+  CHECK(same);
+}

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -32,6 +33,15 @@ struct VoxelMapSettings {
   /// each axis (1: 27 voxels, 2: 125 voxels) [].
   int search_ring = 1;
 };
+
+namespace detail {
+/// A number no map state has carried before: each change of any map draws a new one, so two
+/// equal revisions mean the same contents (a copy included).
+inline std::uint64_t next_map_revision() {
+  static std::atomic<std::uint64_t> last{0};
+  return last.fetch_add(1, std::memory_order_relaxed) + 1;
+}
+}  // namespace detail
 
 /// A map point returned by a neighbour query.
 struct Neighbor {
@@ -64,6 +74,9 @@ class VoxelMap {
   std::size_t num_voxels() const { return size_; }
   std::size_t num_points() const { return num_points_; }
   bool empty() const { return num_points_ == 0; }
+  /// Changes whenever the map may have changed (insert, eviction, clear) and is never shared
+  /// by two different contents: a result computed from the map stays valid while it is equal.
+  std::uint64_t revision() const { return revision_; }
 
   /// Heap memory held by the map [bytes], capacity included.
   std::size_t memory_bytes() const {
@@ -84,6 +97,7 @@ class VoxelMap {
     size_ = num_points_ = 0;
     head_ = tail_ = -1;
     have_sweep_ = false;
+    revision_ = detail::next_map_revision();
   }
 
   /// Inserts `count` world points (`point_of(i)` gives point i) observed from
@@ -92,6 +106,7 @@ class VoxelMap {
   template <typename PointOf>
   std::size_t insert(std::size_t count, PointOf&& point_of,
                      const Eigen::Vector3d& sensor_position) {
+    revision_ = detail::next_map_revision();
     maybe_sweep(sensor_position);
     std::size_t added = 0;
     const float spacing2 = static_cast<float>(s_.min_point_spacing * s_.min_point_spacing);
@@ -214,21 +229,27 @@ class VoxelMap {
 
   /// Radius around `query` inside which every map point lies in the searched voxel ring [m].
   float guaranteed_radius(const Eigen::Vector3f& query) const {
+    return face_distance(query) + static_cast<float>(s_.search_ring * s_.voxel_size) - 1e-5f;
+  }
+
+  /// Distance from `query` to the nearest face of its voxel, less 10 um for rounding [m]: a
+  /// query moved by less stays in its voxel, so knn() searches the same ring of voxels.
+  float face_distance(const Eigen::Vector3f& query) const {
     const VoxelKey base = voxel_key(query, inv_size_);
     const std::array<std::int32_t, 3> b{base.x, base.y, base.z};
-    float m = std::numeric_limits<float>::max();
+    double m = s_.voxel_size;
     for (int a = 0; a < 3; ++a) {
-      const float size = static_cast<float>(s_.voxel_size);
-      const float lo = std::clamp(query[a] - static_cast<float>(b[a] * s_.voxel_size), 0.0f, size);
-      const float hi = size - lo;
-      m = std::min(m, std::min(lo, hi));
+      const double lo =
+          std::clamp(static_cast<double>(query[a]) - b[a] * s_.voxel_size, 0.0, s_.voxel_size);
+      m = std::min(m, std::min(lo, s_.voxel_size - lo));
     }
-    return m + static_cast<float>(s_.search_ring * s_.voxel_size) - 1e-5f;
+    return static_cast<float>(m) - 1e-5f;
   }
 
   /// Drops every voxel whose centre is farther than `radius` from `centre`. Returns the number
   /// of voxels dropped.
   std::size_t evict_beyond(const Eigen::Vector3d& centre, double radius) {
+    revision_ = detail::next_map_revision();
     std::size_t dropped = 0;
     const double r2 = radius * radius;
     for (std::int32_t v = tail_; v >= 0;) {
@@ -356,6 +377,7 @@ class VoxelMap {
   std::int32_t head_ = -1, tail_ = -1;
   Eigen::Vector3d last_sweep_ = Eigen::Vector3d::Zero();
   bool have_sweep_ = false;
+  std::uint64_t revision_ = detail::next_map_revision();
 };
 
 }  // namespace dlivo::map
