@@ -1,19 +1,25 @@
 // The whole dynamic stage per frame on the simulator's sequences (OS1-32, about 30k points per
 // sweep), fixed sensor and walking sensor (true poses): one classify() per iteration over 40
-// sweeps after a 20-sweep warm-up. The per-stage medians (process CPU time, from FrameStats)
-// are reported as counters [ms]: map update, delayed re-evaluation, S-T normals and
-// validation, consistency check with memory and labelling; `queries` counts full S-T
-// evaluations, `reused` the query voxels that kept a recent stable reading and `short_skipped`
-// the queued points not searched again as still short of neighbours. The Time/CPU columns are
-// the whole classify(). The *_NoReuse runs read every query voxel at every frame: the baseline
-// of the stable-reading reuse, measured in the same run; *_NoSkip searches every queued point
-// at every frame (skip_short_retries off), the baseline of that skip.
+// sweeps after a 20-sweep warm-up. *_Street_Drive_Mid360 is the Mid-360 street drive (about
+// 14k points per sweep) with the detector settings dlivo_run takes for that sensor: sparse
+// returns, so most queries come back short and the delayed queue is large.
+//
+// The per-stage medians (process CPU time, from FrameStats) are reported as counters [ms]: map
+// update, delayed re-evaluation, S-T normals and validation, consistency check with memory and
+// labelling; `queries` counts full S-T evaluations, `reused` the query voxels that kept a recent
+// stable reading, `short_skipped` the queued points not searched again as still short of
+// neighbours and `queue_entries` the queue's size after the frame. The Time/CPU columns are the
+// whole classify(). The *_NoReuse runs read every query voxel at every frame: the baseline of
+// the stable-reading reuse, measured in the same run; *_NoSkip searches every queued point at
+// every frame (skip_short_retries off), the baseline of that skip.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <dlivo/dynamic/detector.hpp>
+#include <dlivo/pipeline/settings.hpp>
+#include <dlivo/sensors/mid360.hpp>
 #include <dlivo/sim/generator.hpp>
 #include <map>
 #include <string>
@@ -46,13 +52,16 @@ struct Sweep {
   double end;
 };
 
-const std::vector<Sweep>& sweeps(const std::string& scene, const std::string& motion) {
+const std::vector<Sweep>& sweeps(const std::string& scene, const std::string& motion,
+                                 const std::string& lidar) {
   static std::map<std::string, std::vector<Sweep>> cache;
-  auto it = cache.find(scene + "/" + motion);
+  const std::string name = scene + "/" + motion + "/" + lidar;
+  auto it = cache.find(name);
   if (it != cache.end()) return it->second;
   sim::SequenceSpec spec;
   spec.scene = scene;
   spec.motion = motion;
+  spec.lidar = lidar;
   spec.camera = false;
   spec.seconds = 6.0;
   sim::Generator gen(spec);
@@ -73,7 +82,7 @@ const std::vector<Sweep>& sweeps(const std::string& scene, const std::string& mo
     w.origin = (gen.trajectory().at(w.end).pose() * T_il).translation();
     out.push_back(std::move(w));
   }
-  return cache.emplace(scene + "/" + motion, std::move(out)).first->second;
+  return cache.emplace(name, std::move(out)).first->second;
 }
 
 double median(std::vector<double> v) {
@@ -83,9 +92,10 @@ double median(std::vector<double> v) {
 }
 
 void run(benchmark::State& state, const std::string& scene, bool time_delayed,
-         const std::string& motion = "fixed", bool reuse = true, bool skip_short = true) {
-  const auto& sw = sweeps(scene, motion);
-  dynamic::DetectorSettings settings;
+         const std::string& motion = "fixed", bool reuse = true, bool skip_short = true,
+         const std::string& lidar = "os1-32",
+         dynamic::DetectorSettings settings = dynamic::DetectorSettings{}) {
+  const auto& sw = sweeps(scene, motion, lidar);
   settings.time_delayed = time_delayed;
   if (!reuse) settings.reuse.max_age = 0;
   settings.skip_short_retries = skip_short;
@@ -115,7 +125,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
     if (k % sw.size() == 0) clock += sw.back().end + 0.1;
   };
   for (; k < warm; advance()) det.classify(view(k, times), labels);
-  std::vector<double> map_ms, queue_ms, st_ms, scc_ms, total_ms, queries, reused, skipped;
+  std::vector<double> map_ms, queue_ms, st_ms, scc_ms, total_ms, queries, reused, skipped, queued;
   std::size_t points = 0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -132,6 +142,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
     queries.push_back(static_cast<double>(st.queries));
     reused.push_back(static_cast<double>(st.reused));
     skipped.push_back(static_cast<double>(st.short_skipped));
+    queued.push_back(static_cast<double>(st.queue_entries));
     points += v.size;
     advance();
     state.ResumeTiming();
@@ -144,6 +155,7 @@ void run(benchmark::State& state, const std::string& scene, bool time_delayed,
   state.counters["queries"] = median(queries);
   state.counters["reused"] = median(reused);
   state.counters["short_skipped"] = median(skipped);
+  state.counters["queue_entries"] = median(queued);
   state.counters["points"] = static_cast<double>(points) / static_cast<double>(map_ms.size());
 }
 
@@ -174,6 +186,10 @@ void BM_Dynamic_Office_Walk_NoReuse(benchmark::State& s) {
 void BM_Dynamic_Corridor_Walk_NoSkip(benchmark::State& s) {
   run(s, "corridor", true, "walk", true, false);
 }
+void BM_Dynamic_Street_Drive_Mid360(benchmark::State& s) {
+  run(s, "street", true, "drive", true, true, "mid360",
+      pipeline::default_settings<sensors::Mid360>().detector);
+}
 BENCHMARK(BM_Dynamic_Office)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Corridor)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_PosterWall)->Iterations(40)->Unit(benchmark::kMillisecond);
@@ -183,6 +199,7 @@ BENCHMARK(BM_Dynamic_Corridor_Walk)->Iterations(40)->Unit(benchmark::kMillisecon
 BENCHMARK(BM_Dynamic_Office_NoReuse)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Office_Walk_NoReuse)->Iterations(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dynamic_Corridor_Walk_NoSkip)->Iterations(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dynamic_Street_Drive_Mid360)->Iterations(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

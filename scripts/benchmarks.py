@@ -53,8 +53,9 @@ WHAT = {
                        "4x4 eigen-decompositions. Arguments of Ours: per-bin cap / map voxel "
                        "[mm].",
     "bench_dynamic": "The whole dynamic stage (`classify()`) per frame on simulated OS1-32 "
-                     "sequences with true poses, 40 frames after a 20-frame warm-up; counters "
-                     "are per-stage medians [ms].",
+                     "sequences and the Mid-360 street drive (its sensor's detector settings) "
+                     "with true poses, 40 frames after a 20-frame warm-up; counters are "
+                     "per-stage medians [ms] and per-frame counts.",
     "bench_lio": "The LIO stage per frame on generated 20 s sequences, one pass each, with the "
                  "generator's static labels as a perfect dynamic detector; ATE in cm. The "
                  "counters are per-frame medians of thread CPU time [ms]; the wall-time column "
