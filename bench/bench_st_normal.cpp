@@ -68,7 +68,7 @@ const Window& window() {
   return w;
 }
 
-dynamic::ShortTermMap build_map(const Window& w, double voxel = 0.16) {
+dynamic::ShortTermMap build_map(const Window& w, double voxel = 0.32) {
   dynamic::ShortTermMapSettings settings;
   settings.voxel_size = voxel;
   dynamic::ShortTermMap map(settings);
@@ -87,7 +87,7 @@ void set_rate(benchmark::State& state, std::size_t per_iteration) {
 }
 
 /// Ours: bin-capped exact knn on the incremental grid, covariance, Jacobi. Arguments: the
-/// per-bin cap (6 = the detector's, 0 = plain knn) and the map voxel [mm] (160 = default).
+/// per-bin cap (6 = the detector's, 0 = plain knn) and the map voxel [mm] (320 = default).
 void BM_StNormal_Ours(benchmark::State& state) {
   const Window& w = window();
   const dynamic::ShortTermMap map = build_map(w, static_cast<double>(state.range(1)) * 1e-3);
@@ -111,9 +111,10 @@ void BM_StNormal_Ours(benchmark::State& state) {
   set_rate(state, w.queries.size());
 }
 BENCHMARK(BM_StNormal_Ours)
-    ->Args({6, 160})
-    ->Args({0, 160})
+    ->Args({6, 320})
+    ->Args({0, 320})
     ->Args({6, 80})
+    ->Args({6, 160})
     ->Args({6, 250})
     ->Unit(benchmark::kMillisecond);
 

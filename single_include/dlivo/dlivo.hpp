@@ -2592,8 +2592,13 @@ inline int lowest_bit(std::uint64_t m) {
 }  // namespace detail
 
 struct ShortTermMapSettings {
-  double window = 1.0;       ///< keep scans whose end is less than this before the newest's [s]
-  double voxel_size = 0.16;  ///< voxel edge of the search index [m]; speed only, not results
+  double window = 1.0;  ///< keep scans whose end is less than this before the newest's [s]
+  /// Voxel edge of the search index [m]; speed only, not results. About half the largest
+  /// search radius: a search then visits a handful of voxels, each holding the window's
+  /// returns of a patch of surface. On the OS1-32 sequences of bench_dynamic, 0.16 -> 0.32
+  /// took the whole stage from 6.3 to 5.7 ms per frame (office, fixed sensor), 10.1 to 8.8
+  /// (office walk) and 14.6 to 10.0 (corridor walk); 0.64 is slower again.
+  double voxel_size = 0.32;
 };
 
 class ShortTermMap {
@@ -14763,8 +14768,9 @@ struct Mid360 {
   /// Sparse returns (about a third of an OS1-32's per degree squared): the K neighbours of a
   /// query spread wider (most far queries find too few within the threshold and search all
   /// of it), and larger search voxels visit fewer cells for them. Speed only; the search is
-  /// exact. 0.3 -> 0.8 halved the dynamic stage on the street drive [m].
-  static constexpr double kShortTermVoxel = 0.8;
+  /// exact. On the street drive 0.3 -> 0.8 halved the dynamic stage, 0.8 -> 1.2 took it from
+  /// 16.4 to 14.6 ms per frame (bench_dynamic); 1.6 and 2.0 are slower again [m].
+  static constexpr double kShortTermVoxel = 1.2;
 };
 
 }  // namespace dlivo::sensors

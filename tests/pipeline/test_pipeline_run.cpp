@@ -133,8 +133,11 @@ TEST_CASE("sensor traits set the detector's defaults") {
   CHECK(os1.detector.st_normal.repeating_pattern);
   CHECK_FALSE(mid.detector.st_normal.repeating_pattern);
   CHECK_FALSE(avia.detector.st_normal.repeating_pattern);
-  CHECK(os1.detector.short_term.voxel_size == doctest::Approx(0.16));
-  CHECK(mid.detector.short_term.voxel_size == doctest::Approx(0.8));
+  CHECK(os1.detector.short_term.voxel_size ==
+        doctest::Approx(dlivo::dynamic::ShortTermMapSettings{}.voxel_size));  // no override
+  CHECK(mid.detector.short_term.voxel_size ==
+        doctest::Approx(dlivo::sensors::Mid360::kShortTermVoxel));
+  CHECK(mid.detector.short_term.voxel_size != doctest::Approx(os1.detector.short_term.voxel_size));
   CHECK(os1.lio_uses_pending);
   CHECK(os1.visibility.near_dynamic_cell == 0.0);  // every new map point waits
   CHECK(mid.visibility.near_dynamic_cell == doctest::Approx(1.0));

@@ -36,6 +36,6 @@ TEST_CASE("optional setting overrides fall back to the caller's default") {
   CHECK(downsample_voxel_or<Avia>(0.5) == doctest::Approx(0.2));
   CHECK(downsample_voxel_or<GenericLidar>(0.5) == doctest::Approx(0.5));
   CHECK(map_voxel_or<Os1_32>(0.4) == doctest::Approx(0.4));
-  CHECK(short_term_voxel_or<Mid360>(0.16) == doctest::Approx(0.8));
+  CHECK(short_term_voxel_or<Mid360>(0.16) == doctest::Approx(1.2));
   CHECK(short_term_voxel_or<Os1_32>(0.16) == doctest::Approx(0.16));
 }

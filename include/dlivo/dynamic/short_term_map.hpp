@@ -57,8 +57,13 @@ inline int lowest_bit(std::uint64_t m) {
 }  // namespace detail
 
 struct ShortTermMapSettings {
-  double window = 1.0;       ///< keep scans whose end is less than this before the newest's [s]
-  double voxel_size = 0.16;  ///< voxel edge of the search index [m]; speed only, not results
+  double window = 1.0;  ///< keep scans whose end is less than this before the newest's [s]
+  /// Voxel edge of the search index [m]; speed only, not results. About half the largest
+  /// search radius: a search then visits a handful of voxels, each holding the window's
+  /// returns of a patch of surface. On the OS1-32 sequences of bench_dynamic, 0.16 -> 0.32
+  /// took the whole stage from 6.3 to 5.7 ms per frame (office, fixed sensor), 10.1 to 8.8
+  /// (office walk) and 14.6 to 10.0 (corridor walk); 0.64 is slower again.
+  double voxel_size = 0.32;
 };
 
 class ShortTermMap {

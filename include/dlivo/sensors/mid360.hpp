@@ -25,8 +25,9 @@ struct Mid360 {
   /// Sparse returns (about a third of an OS1-32's per degree squared): the K neighbours of a
   /// query spread wider (most far queries find too few within the threshold and search all
   /// of it), and larger search voxels visit fewer cells for them. Speed only; the search is
-  /// exact. 0.3 -> 0.8 halved the dynamic stage on the street drive [m].
-  static constexpr double kShortTermVoxel = 0.8;
+  /// exact. On the street drive 0.3 -> 0.8 halved the dynamic stage, 0.8 -> 1.2 took it from
+  /// 16.4 to 14.6 ms per frame (bench_dynamic); 1.6 and 2.0 are slower again [m].
+  static constexpr double kShortTermVoxel = 1.2;
 };
 
 }  // namespace dlivo::sensors
