@@ -151,7 +151,7 @@ TEST_CASE("re-association keeps unchanged neighbourhoods and equals a fresh sear
   dlivo::lio::PointToPlane kept;
   Eigen::Matrix3d R = A.linear();
   Eigen::Vector3d p = A.translation();
-  std::size_t reused = 0, total = 0;
+  std::size_t reused = 0, reselected = 0, total = 0;
   for (int step = 0; step < 40; ++step) {
     const auto& eq = kept.associate(map, second.body.size(), point_of, R, p);
     dlivo::lio::PointToPlane fresh;
@@ -170,17 +170,61 @@ TEST_CASE("re-association keeps unchanged neighbourhoods and equals a fresh sear
     CHECK((eq.H - ref.H).norm() <= 1e-6 * ref.H.norm());
     CHECK((eq.b - ref.b).norm() <= 1e-6 * ref.b.norm() + 1e-9);
     if (step > 0) reused += kept.reused_neighbourhoods();
+    if (step > 0) reselected += kept.reselected_neighbourhoods();
     total += second.body.size();
     p += Eigen::Vector3d(0.0012, -0.0006, 0.0006);
     R = R * exp_so3<double>(Eigen::Vector3d(0.0, 0.0, 0.00035));
   }
-  MESSAGE("neighbourhoods kept: " << reused << " of " << total);
+  MESSAGE("neighbourhoods kept: " << reused << " of " << total << ", re-selected: " << reselected);
   CHECK(reused > total / 10);
+  CHECK(reselected > 0);
 
   // A changed map invalidates every kept neighbourhood.
   map.insert(std::vector<Eigen::Vector3f>{Eigen::Vector3f(50, 50, 50)}, A.translation());
   kept.associate(map, second.body.size(), point_of, R, p);
   CHECK(kept.reused_neighbourhoods() == 0);
+}
+
+TEST_CASE(
+    "re-selection among the kept map points equals a fresh search, and more spares reuse more") {
+  Eigen::Isometry3d A = Eigen::Isometry3d::Identity();
+  const auto first = static_scan(A, 3, 0.01);
+  dlivo::map::VoxelMap map;
+  map.insert(first.body, A.translation());
+  const auto second = static_scan(A, 4, 0.01);
+  auto point_of = [&](std::size_t i) -> const Eigen::Vector3f& { return second.body[i]; };
+  // Moves of 4 mm and 0.1 degrees between associations, back and forth: mostly more than half
+  // the gap to the 11th neighbour, mostly less than half the gap to a few more.
+  auto reselected_with = [&](int spares) {
+    dlivo::lio::PointToPlaneSettings s;
+    s.spare_neighbors = spares;
+    dlivo::lio::PointToPlane kept(s);
+    std::size_t reselected = 0;
+    for (int step = 0; step < 24; ++step) {
+      const double phase = (step % 6 < 3 ? step % 6 : 6 - step % 6);
+      const Eigen::Vector3d p(0.004 * phase, -0.002 * phase, 0.001 * phase);
+      const Eigen::Matrix3d R = exp_so3<double>(Eigen::Vector3d(0.0, 0.0, 0.0017 * phase));
+      const auto& eq = kept.associate(map, second.body.size(), point_of, R, p);
+      dlivo::lio::PointToPlane fresh(s);
+      const auto& ref = fresh.associate(map, second.body.size(), point_of, R, p);
+      REQUIRE(kept.matches().size() == fresh.matches().size());
+      for (std::size_t m = 0; m < kept.matches().size(); ++m) {
+        const auto& a = kept.matches()[m];
+        const auto& b = fresh.matches()[m];
+        REQUIRE(a.point == b.point);
+        REQUIRE((a.normal - b.normal).norm() < 1e-6f);
+        REQUIRE(std::abs(a.offset - b.offset) < 1e-6f);
+        REQUIRE(std::abs(a.weight - b.weight) <= 1e-5f * b.weight);
+      }
+      CHECK((eq.H - ref.H).norm() <= 1e-9 * ref.H.norm());
+      reselected += kept.reselected_neighbourhoods();
+    }
+    return reselected;
+  };
+  const std::size_t one_spare = reselected_with(0);
+  const std::size_t four_spares = reselected_with(4);
+  MESSAGE("re-selected with 1 spare neighbour: " << one_spare << ", with 4: " << four_spares);
+  CHECK(four_spares > one_spare + second.body.size());
 }
 
 TEST_CASE("a sparse map's neighbourhoods are searched again when the query leaves its voxel") {
