@@ -6,8 +6,11 @@
 //   bench_lio [--seconds=20] [--cases=office/os1-32/walk,street/mid360/drive,office/avia/walk]
 //             [--mask=gt|all] [--insert=down|full] [--downsample=0.5]
 // --mask=gt uses the generator's static labels (a perfect dynamic detector), all every point.
+// The estimator runs with the settings dlivo_run takes for the case's sensor
+// (pipeline::default_settings_for its calibration); --downsample overrides its voxel [m].
 #include <benchmark/benchmark.h>
 #include <dlivo/lio/estimator.hpp>
+#include <dlivo/pipeline/settings.hpp>
 #include <dlivo/sim/generator.hpp>
 
 #include <algorithm>
@@ -22,7 +25,7 @@ struct Options {
   std::string cases = "office/os1-32/walk,street/mid360/drive,office/avia/walk";
   bool gt_mask = true;
   bool insert_full = false;
-  double downsample = -1.0;  ///< < 0: the estimator's default
+  double downsample = -1.0;  ///< < 0: the sensor's default
 };
 Options g_opt;
 
@@ -63,7 +66,7 @@ double ms_since(double t) {
 void run_case(benchmark::State& state, const dlivo::sim::SequenceSpec& spec) {
   for (auto _ : state) {
     dlivo::sim::Generator gen(spec);
-    dlivo::lio::EstimatorSettings es;
+    dlivo::lio::EstimatorSettings es = dlivo::pipeline::default_settings_for(gen.calibration()).lio;
     if (g_opt.downsample > 0) es.downsample_voxel = g_opt.downsample;
     dlivo::lio::Estimator est(gen.calibration(), es);
     const auto& imu = gen.imu().noisy;

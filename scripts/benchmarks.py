@@ -57,7 +57,9 @@ WHAT = {
                      "with true poses, 40 frames after a 20-frame warm-up; counters are "
                      "per-stage medians [ms] and per-frame counts.",
     "bench_lio": "The LIO stage per frame on generated 20 s sequences, one pass each, with the "
-                 "generator's static labels as a perfect dynamic detector; ATE in cm. The "
+                 "estimator settings dlivo_run takes for each sensor (its traits' downsampling "
+                 "and map voxels) and the generator's static labels as a perfect dynamic "
+                 "detector; ATE in cm. The "
                  "counters are per-frame medians of thread CPU time [ms]; the wall-time column "
                  "is the bench's manual time (the sum of those CPU times over the sequence), the "
                  "CPU-time column also counts generating the sequence.",
