@@ -228,41 +228,6 @@ class VoxelMap {
     return found;
   }
 
-  /// The k nearest points of voxel `key` within max_d2 into an empty `out`, as visit() in
-  /// knn() would insert them: sorted by (distance, position in the voxel), which is the order
-  /// of insertion with ties kept in visit order. The pairs sort as integers (a non-negative
-  /// float's bits order as its value), so the sort moves one word per step, not a neighbour.
-  void visit_first(const VoxelKey& key, const Eigen::Vector3f& query, int k, float max_d2,
-                   Neighbor* out, int& found) const {
-    const std::int32_t v = find(key);
-    if (v < 0) return;
-    const Eigen::Vector3f* block = block_of(v);
-    const int n = counts_[static_cast<std::size_t>(v)];
-    std::array<float, kMaxPointsPerVoxel> d2;
-    for (int j = 0; j < n; ++j) d2[static_cast<std::size_t>(j)] = (block[j] - query).squaredNorm();
-    std::array<std::uint64_t, kMaxK> order;
-    int m = 0;
-    for (int j = 0; j < n; ++j) {
-      const float dj = d2[static_cast<std::size_t>(j)];
-      if (!(dj <= max_d2)) continue;
-      std::uint32_t bits;
-      std::memcpy(&bits, &dj, sizeof bits);
-      const std::uint64_t cur = (std::uint64_t{bits} << 32) | static_cast<std::uint32_t>(j);
-      if (m == k && cur >= order[static_cast<std::size_t>(k - 1)]) continue;
-      int pos = m < k ? m++ : k - 1;
-      for (; pos > 0 && order[static_cast<std::size_t>(pos - 1)] > cur; --pos)
-        order[static_cast<std::size_t>(pos)] = order[static_cast<std::size_t>(pos - 1)];
-      order[static_cast<std::size_t>(pos)] = cur;
-    }
-    found = m;
-    for (int t = 0; t < found; ++t) {
-      const std::uint64_t o = order[static_cast<std::size_t>(t)];
-      const std::uint32_t bits = static_cast<std::uint32_t>(o >> 32);
-      std::memcpy(&out[t].squared_distance, &bits, sizeof bits);
-      out[t].p = block[static_cast<std::uint32_t>(o)];
-    }
-  }
-
   /// Radius around `query` inside which every map point lies in the searched voxel ring [m].
   float guaranteed_radius(const Eigen::Vector3f& query) const {
     return face_distance(query) + static_cast<float>(s_.search_ring * s_.voxel_size) - 1e-5f;
@@ -320,6 +285,41 @@ class VoxelMap {
   }
 
  private:
+  /// The k nearest points of voxel `key` within max_d2 into an empty `out`, as visit() in
+  /// knn() would insert them: sorted by (distance, position in the voxel), which is the order
+  /// of insertion with ties kept in visit order. The pairs sort as integers (a non-negative
+  /// float's bits order as its value), so the sort moves one word per step, not a neighbour.
+  void visit_first(const VoxelKey& key, const Eigen::Vector3f& query, int k, float max_d2,
+                   Neighbor* out, int& found) const {
+    const std::int32_t v = find(key);
+    if (v < 0) return;
+    const Eigen::Vector3f* block = block_of(v);
+    const int n = counts_[static_cast<std::size_t>(v)];
+    std::array<float, kMaxPointsPerVoxel> d2;
+    for (int j = 0; j < n; ++j) d2[static_cast<std::size_t>(j)] = (block[j] - query).squaredNorm();
+    std::array<std::uint64_t, kMaxK> order;
+    int m = 0;
+    for (int j = 0; j < n; ++j) {
+      const float dj = d2[static_cast<std::size_t>(j)];
+      if (!(dj <= max_d2)) continue;
+      std::uint32_t bits;
+      std::memcpy(&bits, &dj, sizeof bits);
+      const std::uint64_t cur = (std::uint64_t{bits} << 32) | static_cast<std::uint32_t>(j);
+      if (m == k && cur >= order[static_cast<std::size_t>(k - 1)]) continue;
+      int pos = m < k ? m++ : k - 1;
+      for (; pos > 0 && order[static_cast<std::size_t>(pos - 1)] > cur; --pos)
+        order[static_cast<std::size_t>(pos)] = order[static_cast<std::size_t>(pos - 1)];
+      order[static_cast<std::size_t>(pos)] = cur;
+    }
+    found = m;
+    for (int t = 0; t < found; ++t) {
+      const std::uint64_t o = order[static_cast<std::size_t>(t)];
+      const std::uint32_t bits = static_cast<std::uint32_t>(o >> 32);
+      std::memcpy(&out[t].squared_distance, &bits, sizeof bits);
+      out[t].p = block[static_cast<std::uint32_t>(o)];
+    }
+  }
+
   Eigen::Vector3f* block_of(std::int32_t v) {
     return points_.data() +
            static_cast<std::size_t>(v) * static_cast<std::size_t>(s_.max_points_per_voxel);
