@@ -188,6 +188,15 @@ def read_ply_xyzrgb(path):
         return np.frombuffer(f.read(), dtype=np.dtype(props), count=count)
 
 
+def color_share(ev, both=False):
+    """The colour-from-movers shares [%] of a dlivo_eval report, or n/a."""
+    c = ev.get("colors")
+    if not c or not c.get("colored_points"):
+        return "n/a"
+    text = fmt(pct(c["mover_point_share"]))
+    return text + " / " + fmt(pct(c["mover_voxel_share"])) if both else text
+
+
 def read_timing_csv(path):
     with open(path) as f:
         names = f.readline().strip().split(",")
@@ -468,15 +477,19 @@ def localisation_section(runner, rows, cmds, seconds):
         "The F1 column scores dlivo's per-point dynamic labels; the map columns give SRR / RNR "
         "[%%] of the static map of dlivo and of `--no-dynamic` (the map before / after dynamic "
         "removal), computed after the ATE alignment, whose rotation angle is listed because a "
-        "large one moves the whole map off the reference." % seconds)
+        "large one moves the whole map off the reference. The colour columns give the share "
+        "[%%] of the map's camera-coloured points (one per 2 cm output voxel) whose colour was "
+        "read at a pixel that shows a mover in the generator's instance image (or next to one), "
+        "then the share of the 0.1 m voxels holding such a point; target: below 1 %%." % seconds)
     out.append("")
     out.append("| sequence | seed | dlivo | --no-dynamic | --no-vio | --no-vio --no-dynamic | "
                "dlivo F1 | dlivo map SRR / RNR | --no-dynamic map SRR / RNR | "
-               "dlivo alignment [deg] |")
-    out.append("|---|---|---|---|---|---|---|---|---|---|")
+               "dlivo alignment [deg] | dlivo colours from movers: points / 0.1 m voxels | "
+               "--no-dynamic colours from movers |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         ev = {k: v["eval"] for k, v in row["runs"].items()}
-        out.append("| %s | %d | %s | %s | %s | %s | %s | %s / %s | %s / %s | %s |" % (
+        out.append("| %s | %d | %s | %s | %s | %s | %s | %s / %s | %s / %s | %s | %s | %s |" % (
             row["label"], row["seed"],
             fmt(100.0 * ev["dlivo"]["ate"]["rmse"]), fmt(100.0 * ev["no_dynamic"]["ate"]["rmse"]),
             fmt(100.0 * ev["no_vio"]["ate"]["rmse"]),
@@ -484,7 +497,8 @@ def localisation_section(runner, rows, cmds, seconds):
             fmt(ev["dlivo"]["labels"]["f1"], 3),
             fmt(pct(ev["dlivo"]["map"]["srr"])), fmt(pct(ev["dlivo"]["map"]["rnr"])),
             fmt(pct(ev["no_dynamic"]["map"]["srr"])), fmt(pct(ev["no_dynamic"]["map"]["rnr"])),
-            fmt(rotation_deg(ev["dlivo"]))))
+            fmt(rotation_deg(ev["dlivo"])),
+            color_share(ev["dlivo"], both=True), color_share(ev["no_dynamic"])))
     notes = sorted({n for row in rows for r in row["runs"].values()
                     for n in r["eval"].get("notes", []) + r["summary"].get("warnings", [])})
     if notes:

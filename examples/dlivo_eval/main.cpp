@@ -106,6 +106,19 @@ json report_json(const dlivo_eval::RunReport& rep) {
   } else {
     j["map"] = nullptr;
   }
+  if (rep.color) {
+    const auto& c = *rep.color;
+    j["colors"] = {{"mover_voxel_share", number(c.voxel_share())},
+                   {"mover_point_share", number(c.point_share())},
+                   {"colored_voxels", c.colored_voxels},
+                   {"mover_voxels", c.mover_voxels},
+                   {"colored_points", c.colored_points},
+                   {"mover_points", c.mover_points},
+                   {"unmatched_points", c.unmatched},
+                   {"voxel_size_m", c.voxel_size}};
+  } else {
+    j["colors"] = nullptr;
+  }
   j["notes"] = rep.notes;
   return j;
 }
@@ -153,6 +166,19 @@ void print_report(const dlivo_eval::RunReport& rep) {
     std::printf("  RNR (map not static)    %s   (%zu of %zu map voxels)%s\n",
                 fixed(m.rnr, 4).c_str(), m.map_unmatched, m.map_voxels,
                 rep.map->aligned ? "" : "  [unaligned]");
+  } else {
+    std::printf("  n/a\n");
+  }
+  std::printf("colours (camera-coloured map points, voxel %s m)\n",
+              rep.color ? fixed(rep.color->voxel_size, 3).c_str() : "-");
+  if (rep.color) {
+    const auto& c = *rep.color;
+    std::printf("  from a mover, voxels    %s   (%zu of %zu coloured voxels)\n",
+                fixed(c.voxel_share(), 4).c_str(), c.mover_voxels, c.colored_voxels);
+    std::printf(
+        "  from a mover, points    %s   (%zu of %zu coloured points%s)\n",
+        fixed(c.point_share(), 4).c_str(), c.mover_points, c.colored_points,
+        c.unmatched ? (", " + std::to_string(c.unmatched) + " without image or pose").c_str() : "");
   } else {
     std::printf("  n/a\n");
   }

@@ -1,15 +1,25 @@
 // dlivo_eval's evaluation of a dlivo_run output folder against a sequence's gt/ folder: ATE,
-// end-to-start error, label metrics and map SRR / RNR, each present or absent ("n/a").
+// end-to-start error, label metrics, map SRR / RNR and the colours taken from movers, each
+// present or absent ("n/a").
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
+#include <dlivo/camera/equidistant.hpp>
+#include <dlivo/camera/pinhole.hpp>
+#include <dlivo/core/voxel_key.hpp>
 #include <dlivo/eval.hpp>
 #include <dlivo/io.hpp>
+#include <dlivo/io/calib_yaml.hpp>
+#include <dlivo/io/image.hpp>
 
 namespace dlivo_eval {
 
@@ -39,12 +49,31 @@ struct MapPart {
   std::size_t gt_points = 0;
 };
 
+/// Where the camera colours of the map came from: a colour is a mover's when the pixel it was
+/// read at (the point projected with the run's own pose at the image's stamp, as dlivo_run
+/// coloured it), or one of its 8 neighbours, shows a mover in gt/cam0_instances/.
+struct ColorPart {
+  std::size_t colored_points = 0;  ///< map points with a camera colour, scored
+  std::size_t mover_points = 0;    ///< of those, coloured from a mover
+  std::size_t colored_voxels = 0;  ///< voxels (voxel_size) holding a camera-coloured point
+  std::size_t mover_voxels = 0;    ///< of those, holding one coloured from a mover
+  std::size_t unmatched = 0;       ///< coloured points whose image or pose was not found: unscored
+  double voxel_size = 0.1;         ///< [m]
+  double point_share() const {
+    return colored_points ? static_cast<double>(mover_points) / colored_points : 0.0;
+  }
+  double voxel_share() const {
+    return colored_voxels ? static_cast<double>(mover_voxels) / colored_voxels : 0.0;
+  }
+};
+
 /// Everything dlivo_eval reports about one run; an absent part carries why in `notes`.
 struct RunReport {
   std::optional<double> est_end_to_start;  ///< even without ground truth
   std::optional<TrajectoryPart> trajectory;
   std::optional<LabelPart> labels;
   std::optional<MapPart> map;
+  std::optional<ColorPart> color;
   std::vector<std::string> notes;
 };
 
@@ -103,6 +132,125 @@ inline std::optional<LabelPart> evaluate_labels(const fs::path& run_labels,
   return part;
 }
 
+/// The entry of `sorted` (ascending) nearest to `t` within `tolerance`, or -1.
+inline std::ptrdiff_t nearest_stamp(const std::vector<dlivo::TimeNs>& sorted, dlivo::TimeNs t,
+                                    dlivo::TimeNs tolerance) {
+  const auto it = std::lower_bound(sorted.begin(), sorted.end(), t);
+  std::ptrdiff_t best = -1;
+  dlivo::TimeNs best_gap = tolerance + 1;
+  for (auto c : {it, it == sorted.begin() ? it : it - 1}) {
+    if (c == sorted.end()) continue;
+    const dlivo::TimeNs gap = *c > t ? *c - t : t - *c;
+    if (gap < best_gap) best = c - sorted.begin(), best_gap = gap;
+  }
+  return best;
+}
+
+/// The colour part: every camera-coloured point of the map (its color_time) projected into
+/// the ground-truth instance image of that stamp with the run's pose then.
+template <typename Camera>
+ColorPart score_colors(const dlivo::io::PlyCloud& map, const std::vector<dlivo::StampedPose>& est,
+                       const Camera& camera, const Eigen::Isometry3d& T_imu_cam,
+                       const fs::path& instance_dir, double voxel_size) {
+  std::vector<dlivo::TimeNs> image_stamps;
+  std::map<dlivo::TimeNs, fs::path> image_files;
+  for (const auto& e : fs::directory_iterator(instance_dir)) {
+    if (e.path().extension() != ".png") continue;
+    std::uint64_t ns = 0;
+    if (!dlivo::io::detail::parse_uint64(e.path().stem().string(), ns)) continue;
+    image_files[static_cast<dlivo::TimeNs>(ns)] = e.path();
+  }
+  for (const auto& [stamp, path] : image_files) image_stamps.push_back(stamp);
+  std::vector<dlivo::TimeNs> pose_stamps;
+  for (const auto& p : est) pose_stamps.push_back(p.stamp_ns);
+  // Both sorted: trajectory files are written in time order, but do not rely on it.
+  std::vector<std::size_t> pose_order(est.size());
+  for (std::size_t i = 0; i < est.size(); ++i) pose_order[i] = i;
+  std::sort(pose_order.begin(), pose_order.end(),
+            [&](std::size_t a, std::size_t b) { return est[a].stamp_ns < est[b].stamp_ns; });
+  std::sort(pose_stamps.begin(), pose_stamps.end());
+  constexpr dlivo::TimeNs kTolerance = 1000000;  // 1 ms: a double seconds stamp rounds to ~0.2 us
+
+  ColorPart part;
+  part.voxel_size = voxel_size;
+  const double inv = 1.0 / voxel_size;
+  std::map<dlivo::TimeNs, dlivo::Image> images;                           // loaded on first use
+  std::unordered_map<dlivo::VoxelKey, bool, dlivo::VoxelKeyHash> voxels;  // -> from a mover
+  for (std::size_t i = 0; i < map.points.size(); ++i) {
+    const double time = map.color_times[i];
+    if (!(time > 0.0)) continue;
+    const dlivo::TimeNs stamp = dlivo::s_to_ns(time);
+    const std::ptrdiff_t img = nearest_stamp(image_stamps, stamp, kTolerance);
+    const std::ptrdiff_t pose = nearest_stamp(pose_stamps, stamp, kTolerance);
+    if (img < 0 || pose < 0) {
+      ++part.unmatched;
+      continue;
+    }
+    ++part.colored_points;
+    const dlivo::TimeNs image_stamp = image_stamps[static_cast<std::size_t>(img)];
+    auto loaded = images.find(image_stamp);
+    if (loaded == images.end()) {
+      dlivo::Image im = dlivo::io::read_image(image_files[image_stamp]);
+      DLIVO_ENSURE(im.channels == 1,
+                   image_files[image_stamp].string() + ": an instance image must have one channel");
+      loaded = images.emplace(image_stamp, std::move(im)).first;
+    }
+    const dlivo::Image& inst = loaded->second;
+    const dlivo::StampedPose& T = est[pose_order[static_cast<std::size_t>(pose)]];
+    Eigen::Isometry3d T_WB = Eigen::Isometry3d::Identity();
+    T_WB.linear() = T.q.normalized().toRotationMatrix();
+    T_WB.translation() = T.p;
+    const Eigen::Vector3d p_C = (T_WB * T_imu_cam).inverse() * map.points[i].cast<double>();
+    Eigen::Vector2d u = Eigen::Vector2d::Zero();
+    bool mover = false;
+    if (camera.project(p_C, u)) {
+      const long cx = std::lround(u.x()), cy = std::lround(u.y());
+      for (long y = cy - 1; y <= cy + 1; ++y)
+        for (long x = cx - 1; x <= cx + 1; ++x)
+          if (x >= 0 && y >= 0 && x < inst.width && y < inst.height)
+            mover = mover || inst.at(static_cast<int>(x), static_cast<int>(y)) != 0;
+    }
+    part.mover_points += mover;
+    bool& voxel = voxels[dlivo::voxel_key(map.points[i], inv)];
+    voxel = voxel || mover;
+  }
+  part.colored_voxels = voxels.size();
+  for (const auto& [key, mover] : voxels) part.mover_voxels += mover;
+  return part;
+}
+
+/// The colour part of a run, or nullopt with a note saying what is missing.
+inline std::optional<ColorPart> evaluate_colors(const dlivo::io::PlyCloud& map,
+                                                const fs::path& run_dir, const fs::path& seq_dir,
+                                                double voxel_size,
+                                                std::vector<std::string>& notes) {
+  const fs::path instances = seq_dir / "gt" / "cam0_instances";
+  if (map.color_times.empty()) {
+    notes.push_back("colours: n/a (static_map.ply has no color_time property)");
+    return std::nullopt;
+  }
+  if (!is_dir(instances)) {
+    notes.push_back("colours: n/a (no gt/cam0_instances/ in the sequence)");
+    return std::nullopt;
+  }
+  if (!is_file(run_dir / "trajectory.tum") || !is_file(seq_dir / "calib.yaml")) {
+    notes.push_back("colours: n/a (needs the run's trajectory.tum and the sequence's calib.yaml)");
+    return std::nullopt;
+  }
+  const dlivo::Calibration calib = dlivo::io::read_calibration(seq_dir / "calib.yaml");
+  if (!calib.camera) {
+    notes.push_back("colours: n/a (calib.yaml has no camera)");
+    return std::nullopt;
+  }
+  const auto est = dlivo::io::read_tum(run_dir / "trajectory.tum");
+  const dlivo::CameraCalibration& cam = *calib.camera;
+  if (cam.model == "equidistant")
+    return score_colors(map, est, dlivo::camera::FisheyeCamera<double>(cam), cam.T_imu_cam,
+                        instances, voxel_size);
+  return score_colors(map, est, dlivo::camera::PinholeCamera<double>(cam), cam.T_imu_cam, instances,
+                      voxel_size);
+}
+
 /// Evaluates RUN_DIR against SEQ_DIR/gt. Missing files give "n/a" notes; malformed files
 /// throw dlivo::Error.
 inline RunReport evaluate_run(const fs::path& run_dir, const fs::path& seq_dir,
@@ -141,13 +289,15 @@ inline RunReport evaluate_run(const fs::path& run_dir, const fs::path& seq_dir,
   const fs::path map_path = run_dir / "static_map.ply";
   if (!is_file(map_path)) {
     rep.notes.push_back("map: n/a (no static_map.ply in the run folder)");
-  } else if (!is_file(gt / "static_points.pcd")) {
+    return rep;
+  }
+  const auto map = dlivo::io::read_ply(map_path);
+  if (!is_file(gt / "static_points.pcd")) {
     rep.notes.push_back("map: n/a (no gt/static_points.pcd in the sequence)");
   } else {
     MapPart part;
     part.voxel_size = voxel_settings.voxel_size;
     part.grid_offset = voxel_settings.grid_offset;
-    const auto map = dlivo::io::read_ply(map_path);
     const auto gt_points = dlivo::io::read_pcd_xyz(gt / "static_points.pcd");
     part.map_points = map.points.size();
     part.gt_points = gt_points.size();
@@ -158,6 +308,7 @@ inline RunReport evaluate_run(const fs::path& run_dir, const fs::path& seq_dir,
         alignment ? alignment->isometry() : Eigen::Isometry3d::Identity());
     rep.map = part;
   }
+  rep.color = evaluate_colors(map, run_dir, seq_dir, voxel_settings.voxel_size, rep.notes);
   return rep;
 }
 

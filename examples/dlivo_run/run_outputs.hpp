@@ -12,9 +12,11 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/core/time.hpp>
 #include <dlivo/io/labels.hpp>
 #include <dlivo/io/ply.hpp>
 #include <dlivo/io/tum.hpp>
+#include <dlivo/map/colored_map.hpp>
 #include <dlivo/pipeline/frame_result.hpp>
 
 #include "resident_memory.hpp"
@@ -32,7 +34,7 @@ class RunOutputs {
     fs::create_directories(dir_ / "labels", ec);
     DLIVO_ENSURE(!ec, dir_.string() + ": cannot create the output folder: " + ec.message());
     trajectory_.open(dir_ / "trajectory.tum");
-    map_.open(dir_ / "static_map.ply");
+    map_.open(dir_ / "static_map.ply", /*color_times=*/true);
     timing_.open(dir_ / "timing.csv");
     DLIVO_ENSURE(timing_.good(), (dir_ / "timing.csv").string() + ": cannot open for writing");
     timing_ << "scan_stamp_ns";
@@ -54,7 +56,7 @@ class RunOutputs {
       recent_.front().file.close();
       recent_.pop_front();
     }
-    for (const auto& p : frame.new_map_points) map_.append(p.p, p.rgb);
+    for (const auto& p : frame.new_map_points) map_.append(p.p, p.rgb, color_time(p));
     map_.flush();
     ++frames_;
   }
@@ -72,7 +74,7 @@ class RunOutputs {
   void write_final(const dlivo::pipeline::FrameResult& last) {
     for (const dlivo::StampedPose& p : last.gap_poses) trajectory_.append(p);
     apply_late_labels(last.late_labels);
-    for (const auto& p : last.new_map_points) map_.append(p.p, p.rgb);
+    for (const auto& p : last.new_map_points) map_.append(p.p, p.rgb, color_time(p));
     map_.flush();
   }
 
@@ -95,6 +97,11 @@ class RunOutputs {
 
   fs::path label_path(dlivo::TimeNs start_ns) const {
     return dir_ / "labels" / (std::to_string(start_ns) + ".bin");
+  }
+
+  /// The stamp of the image a map point's colour came from [s]; 0 for the intensity gray.
+  static double color_time(const dlivo::map::ColoredPoint& p) {
+    return p.camera_colored() ? dlivo::ns_to_s(p.color_stamp_ns) : 0.0;
   }
 
   void apply_late_labels(const std::vector<dlivo::pipeline::LateLabel>& late) {

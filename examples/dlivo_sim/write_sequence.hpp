@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include <dlivo/io/csv.hpp>
 #include <dlivo/io/labels.hpp>
 #include <dlivo/io/pcd.hpp>
+#include <dlivo/io/png.hpp>
 #include <dlivo/io/sequence.hpp>
 #include <dlivo/io/tum.hpp>
 #include <dlivo/sim.hpp>
@@ -63,6 +65,7 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
   dlivo::io::SequenceWriter writer(out_dir, gen.calibration());
   const fs::path gt = writer.gt_folder();
   fs::create_directories(gt / "instances");
+  if (gen.has_camera()) fs::create_directories(gt / "cam0_instances");
 
   const auto& imu = gen.imu();
   const std::vector<dlivo::ImuSample> recorded =
@@ -81,7 +84,22 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
   dlivo::sim::PointUnion static_clean(0.01), dynamic_clean(0.01);
   const Eigen::Isometry3d T_imu_lidar = gen.calibration().lidar.T_imu_lidar;
   dlivo::sim::SimScan scan;
-  dlivo::Image image;
+  dlivo::Image image, instance_image;
+  std::vector<std::uint8_t> instances;
+  // The image of scan k, and beside it in gt/cam0_instances/<stamp>.png what each pixel
+  // shows: 0 static scene or nothing, else the mover's index + 1 (what dlivo_eval scores the
+  // colours of a map by).
+  auto add_image = [&](int k) {
+    gen.image(k, image, &instances);
+    writer.add_image(image);
+    instance_image.stamp_ns = image.stamp_ns;
+    instance_image.width = image.width;
+    instance_image.height = image.height;
+    instance_image.channels = 1;
+    instance_image.data = instances;
+    dlivo::io::write_png(gt / "cam0_instances" / (std::to_string(image.stamp_ns) + ".png"),
+                         instance_image);
+  };
   std::vector<dlivo::StampedPose> poses;
   std::size_t total_points = 0, dynamic = 0;
   const int n = gen.scan_count();
@@ -91,8 +109,7 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
     const double t_scan = gen.seconds_of(scan.scan.start_ns);
     if (fault.lidar_dropout.contains(t_scan)) {  // nothing recorded; the truth pose stays
       if (gen.has_camera() && dlivo::sim::keeps_image(fault, gen.seconds_of(scan.scan.end_ns))) {
-        gen.image(k, image);
-        writer.add_image(image);
+        add_image(k);
       }
       poses.push_back(gen.pose_at(scan.scan.end_ns));
       continue;
@@ -117,8 +134,7 @@ inline std::string write_sequence(const dlivo::sim::SequenceSpec& spec, const fs
     total_points += scan.labels.size();
     for (auto l : scan.labels) dynamic += l;
     if (gen.has_camera() && dlivo::sim::keeps_image(fault, gen.seconds_of(scan.scan.end_ns))) {
-      gen.image(k, image);
-      writer.add_image(image);
+      add_image(k);
     }
     poses.push_back(gen.pose_at(scan.scan.end_ns));
   }

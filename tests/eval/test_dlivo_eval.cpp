@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include <dlivo/io.hpp>
+#include <dlivo/io/calib_yaml.hpp>
+#include <dlivo/io/png.hpp>
 
 #include "io/io_test_util.hpp"
 #include "tool_run.hpp"
@@ -92,6 +94,86 @@ TEST_CASE("dlivo_eval scores a run folder with known answers") {
   CHECK(text.status == 0);
   CHECK(text.output.find("ATE RMSE [m]") != std::string::npos);
   CHECK(text.output.find("SRR") != std::string::npos);
+}
+
+TEST_CASE("dlivo_eval scores where the map's camera colours came from") {
+  const fs::path exe = dlivo_test::built_tool("dlivo_eval");
+  if (exe.empty()) return;
+  dlivo_test::TempDir dir("tool_colors");
+  const fs::path seq = dir / "seq", run_dir = dir / "run";
+  fs::create_directories(seq / "gt/cam0_instances");
+  fs::create_directories(run_dir);
+  // A 64 x 48 camera looking along the body z axis; the body moves 1 m along x per image.
+  dlivo::Calibration calib;
+  dlivo::CameraCalibration cam;
+  cam.width = 64;
+  cam.height = 48;
+  cam.fx = cam.fy = 50;
+  cam.cx = 32;
+  cam.cy = 24;
+  calib.camera = cam;
+  dlivo::io::write_calibration(seq / "calib.yaml", calib);
+  const dlivo::TimeNs s0 = 1700000000100000000;
+  std::vector<dlivo::StampedPose> est;
+  for (int i = 0; i < 3; ++i) {
+    dlivo::StampedPose p;
+    p.stamp_ns = s0 + i * 100000000LL;
+    p.p = Eigen::Vector3d(i, 0, 0);
+    est.push_back(p);
+  }
+  dlivo::io::write_tum(run_dir / "trajectory.tum", est);
+  // Instance images of the first two stamps (none of the third): a mover fills columns >= 40.
+  for (int i = 0; i < 2; ++i) {
+    dlivo::Image inst;
+    inst.stamp_ns = est[static_cast<std::size_t>(i)].stamp_ns;
+    inst.width = 64;
+    inst.height = 48;
+    inst.channels = 1;
+    inst.data.assign(64 * 48, 0);
+    for (int y = 0; y < 48; ++y)
+      for (int x = 40; x < 64; ++x) inst.data[static_cast<std::size_t>(y * 64 + x)] = 3;
+    dlivo::io::write_png(seq / "gt/cam0_instances" / (std::to_string(inst.stamp_ns) + ".png"),
+                         inst);
+  }
+  // Points at 5 m depth: u = 32 + 10 x (x in metres to the right of the camera).
+  dlivo::io::PlyCloud map;
+  auto add = [&](int pose, double x, double z, double time) {
+    map.points.push_back(
+        Eigen::Vector3f(static_cast<float>(pose + x), 0.0f, static_cast<float>(z)));
+    map.colors.push_back({10, 20, 30});
+    map.color_times.push_back(time);
+  };
+  const double t0 = dlivo::ns_to_s(s0), t1 = dlivo::ns_to_s(s0 + 100000000LL),
+               t2 = dlivo::ns_to_s(s0 + 200000000LL);
+  add(0, 0.0, 5, t0);   // u = 32: static
+  add(0, 1.0, 5, t0);   // u = 42: the mover
+  add(0, 1.02, 5, t0);  // u = 42.2, in the voxel of the last one: the mover
+  add(1, 0.7, 5, t1);   // u = 39: its right neighbour shows the mover
+  add(1, 0.6, 5, t1);   // u = 38: static
+  add(0, 0.0, -5, t0);  // behind the camera: coloured, not from a mover
+  add(2, 0.0, 5, t2);   // no instance image at t2: not scored
+  add(0, 1.0, 5, 0.0);  // the intensity gray: not a camera colour
+  dlivo::io::write_ply(run_dir / "static_map.ply", map);
+
+  const dlivo_test::ToolRun r = dlivo_test::run_tool(exe, q(run_dir) + " " + q(seq) + " --json");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const auto j = nlohmann::json::parse(r.output);
+  CHECK(j["map"] == nullptr);  // no gt/static_points.pcd: the colours are scored anyway
+  CHECK(j["colors"]["colored_points"] == 6);
+  CHECK(j["colors"]["mover_points"] == 3);
+  CHECK(j["colors"]["unmatched_points"] == 1);
+  CHECK(j["colors"]["colored_voxels"] == 5);
+  CHECK(j["colors"]["mover_voxels"] == 2);
+  CHECK(j["colors"]["mover_point_share"].get<double>() == doctest::Approx(0.5));
+  CHECK(j["colors"]["mover_voxel_share"].get<double>() == doctest::Approx(0.4));
+
+  // A map without colour times (an older run, another tool's PLY): n/a with the reason.
+  map.color_times.clear();
+  dlivo::io::write_ply(run_dir / "static_map.ply", map);
+  const dlivo_test::ToolRun old = dlivo_test::run_tool(exe, q(run_dir) + " " + q(seq));
+  CHECK(old.status == 0);
+  CHECK(old.output.find("colours: n/a (static_map.ply has no color_time property)") !=
+        std::string::npos);
 }
 
 TEST_CASE("dlivo_eval reports missing parts as n/a") {

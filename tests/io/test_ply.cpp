@@ -61,6 +61,41 @@ TEST_CASE("the stream writer keeps a valid file after every flush") {
   CHECK(all.colors == c.colors);
 }
 
+TEST_CASE("colour times: a double color_time per vertex, written and read back") {
+  TempDir dir("ply_times");
+  auto c = make_cloud(30);
+  for (std::size_t i = 0; i < c.points.size(); ++i)
+    c.color_times.push_back(i % 3 == 0 ? 0.0 : 1700000000.1 + 0.1 * static_cast<double>(i));
+  dlivo::io::write_ply(dir / "t.ply", c);
+  const std::string text = dlivo_test::read_text(dir / "t.ply");
+  CHECK(text.find("property uchar blue\nproperty double color_time\nend_header\n") !=
+        std::string::npos);
+  CHECK(text.size() == text.find("end_header\n") + 11 + 30 * 23);
+  const auto back = dlivo::io::read_ply(dir / "t.ply");
+  CHECK(back.points == c.points);
+  CHECK(back.colors == c.colors);
+  CHECK(back.color_times == c.color_times);  // doubles written as doubles: exact
+
+  // The stream writer with times: the same file, valid after every flush.
+  dlivo::io::PlyStreamWriter w(dir / "s.ply", /*color_times=*/true);
+  for (std::size_t i = 0; i < 10; ++i) w.append(c.points[i], c.colors[i], c.color_times[i]);
+  w.flush();
+  CHECK(dlivo::io::read_ply(dir / "s.ply").color_times.size() == 10);
+  for (std::size_t i = 10; i < 30; ++i) w.append(c.points[i], c.colors[i], c.color_times[i]);
+  CHECK(w.size() == 30);
+  w.close();
+  CHECK(dlivo_test::read_text(dir / "s.ply") == text);
+
+  // Without the property the reader leaves color_times empty; a size mismatch is refused.
+  CHECK(dlivo::io::read_ply(dir / "s.ply").color_times.size() == 30);
+  c.color_times.clear();
+  dlivo::io::write_ply(dir / "n.ply", c);
+  CHECK(dlivo::io::read_ply(dir / "n.ply").color_times.empty());
+  c.color_times.assign(5, 1.0);
+  expect_error([&] { dlivo::io::write_ply(dir / "bad.ply", c); },
+               {"bad.ply", "5 colour times for 30 points"});
+}
+
 TEST_CASE("PLY files of other writers: ascii, doubles, float colours, faces, big endian") {
   TempDir dir("ply_other");
   dlivo_test::write_text(dir / "a.ply",

@@ -5,11 +5,14 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <unordered_set>
+#include <vector>
 
 #include <dlivo/core/voxel_key.hpp>
+#include <dlivo/io/image.hpp>
 #include <dlivo/io/labels.hpp>
 #include <dlivo/io/pcd.hpp>
 #include <dlivo/io/sequence.hpp>
@@ -58,6 +61,7 @@ TEST_CASE("dlivo_sim writes a sequence folder that reads back with consistent gr
   spec.crowd = true;
   dlivo::sim::Generator gen(spec);
   dlivo::sim::SimScan mem;
+  int movers_in_view = 0;
   for (std::size_t k = 0; k < seq.num_scans(); k += 3) {
     const dlivo::LidarScan scan = seq.load_scan(k);
     gen.scan(static_cast<int>(k), mem);
@@ -72,7 +76,19 @@ TEST_CASE("dlivo_sim writes a sequence folder that reads back with consistent gr
     CHECK(raw_bytes(out / "gt" / "instances" / name) == mem.instances);
     CHECK(gt[k].stamp_ns == mem.scan.end_ns);
     CHECK((gt[k].p - gen.pose_at(mem.scan.end_ns).p).norm() < 1e-8);  // TUM prints 9 decimals
+    // The camera's instance image of the scan: what each pixel shows, as rendered.
+    dlivo::Image image;
+    std::vector<std::uint8_t> pixel_instances;
+    gen.image(static_cast<int>(k), image, &pixel_instances);
+    const dlivo::Image inst = dlivo::io::read_image(out / "gt" / "cam0_instances" /
+                                                    (std::to_string(image.stamp_ns) + ".png"));
+    CHECK(inst.channels == 1);
+    CHECK(inst.width == image.width);
+    CHECK(inst.data == pixel_instances);
+    movers_in_view += std::count_if(pixel_instances.begin(), pixel_instances.end(),
+                                    [](std::uint8_t v) { return v != 0; }) > 0;
   }
+  CHECK(movers_in_view > 0);  // the crowd is in view: the images are not all zero
   // Ground-truth clouds: one point per 1 cm voxel; the clean static points lie on static
   // surfaces, the measured ones within the range noise of them.
   const auto clean = dlivo::io::read_pcd_xyz(out / "gt" / "static_points_clean.pcd");

@@ -1,6 +1,7 @@
 // Coloured point clouds as PLY files: binary little-endian writing (x y z float, red green blue
-// uchar), a streaming writer whose file is valid after every flush, and a reader for ascii and
-// binary vertex data with any property types.
+// uchar, optionally a double `color_time`: the stamp of the image a colour came from), a
+// streaming writer whose file is valid after every flush, and a reader for ascii and binary
+// vertex data with any property types.
 #pragma once
 
 #include <Eigen/Core>
@@ -22,10 +23,13 @@
 
 namespace dlivo::io {
 
-/// Points with optional per-point colours (`colors` empty, or one per point).
+/// Points with optional per-point colours (`colors` empty, or one per point) and colour
+/// sources (`color_times` empty, or one per point: the stamp of the camera image the colour
+/// was taken from [s], 0 where it is not a camera colour).
 struct PlyCloud {
   std::vector<Eigen::Vector3f> points;
   std::vector<std::array<std::uint8_t, 3>> colors;
+  std::vector<double> color_times;
 };
 
 namespace detail {
@@ -33,14 +37,20 @@ namespace detail {
 /// Digits of the vertex count in files we write: fixed width so it can be patched in place.
 inline constexpr int kPlyCountDigits = 10;
 
-inline std::string ply_header(std::size_t count) {
+inline std::string ply_header(std::size_t count, bool color_times = false) {
   char digits[32];
   std::snprintf(digits, sizeof(digits), "%0*zu", kPlyCountDigits, count);
   return std::string(
              "ply\nformat binary_little_endian 1.0\ncomment written by dlivo\nelement vertex ") +
          digits +
          "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
-         "property uchar green\nproperty uchar blue\nend_header\n";
+         "property uchar green\nproperty uchar blue\n" +
+         (color_times ? "property double color_time\n" : "") + "end_header\n";
+}
+
+/// Bytes of one vertex record we write.
+inline constexpr std::size_t ply_vertex_bytes(bool color_times) {
+  return color_times ? 23 : 15;
 }
 
 inline void append_ply_vertex(std::vector<char>& out, const Eigen::Vector3f& p,
@@ -53,23 +63,35 @@ inline void append_ply_vertex(std::vector<char>& out, const Eigen::Vector3f& p,
   out.insert(out.end(), rec, rec + 15);
 }
 
+inline void append_ply_color_time(std::vector<char>& out, double t) {
+  char rec[8];
+  store_le<double>(rec, t);
+  out.insert(out.end(), rec, rec + 8);
+}
+
 inline constexpr std::array<std::uint8_t, 3> kPlyDefaultColor{255, 255, 255};
 
 }  // namespace detail
 
-/// Writes a cloud (white where `colors` is empty) atomically.
+/// Writes a cloud (white where `colors` is empty; with a color_time property when
+/// `color_times` is not) atomically.
 inline void write_ply(const std::filesystem::path& path, const PlyCloud& cloud) {
   DLIVO_ENSURE(cloud.colors.empty() || cloud.colors.size() == cloud.points.size(),
                path.string() + ": " + std::to_string(cloud.colors.size()) + " colours for " +
                    std::to_string(cloud.points.size()) + " points");
+  DLIVO_ENSURE(cloud.color_times.empty() || cloud.color_times.size() == cloud.points.size(),
+               path.string() + ": " + std::to_string(cloud.color_times.size()) +
+                   " colour times for " + std::to_string(cloud.points.size()) + " points");
+  const bool times = !cloud.color_times.empty();
   std::vector<char> body;
-  body.reserve(cloud.points.size() * 15);
+  body.reserve(cloud.points.size() * detail::ply_vertex_bytes(times));
   for (std::size_t i = 0; i < cloud.points.size(); ++i) {
     detail::append_ply_vertex(body, cloud.points[i],
                               cloud.colors.empty() ? detail::kPlyDefaultColor : cloud.colors[i]);
+    if (times) detail::append_ply_color_time(body, cloud.color_times[i]);
   }
   detail::AtomicFile file(path);
-  file.write(detail::ply_header(cloud.points.size()));
+  file.write(detail::ply_header(cloud.points.size(), times));
   file.write(body.data(), body.size());
   file.commit();
 }
@@ -80,7 +102,9 @@ inline void write_ply(const std::filesystem::path& path, const PlyCloud& cloud) 
 class PlyStreamWriter {
  public:
   PlyStreamWriter() = default;
-  explicit PlyStreamWriter(const std::filesystem::path& path) { open(path); }
+  explicit PlyStreamWriter(const std::filesystem::path& path, bool color_times = false) {
+    open(path, color_times);
+  }
   PlyStreamWriter(const PlyStreamWriter&) = delete;
   PlyStreamWriter& operator=(const PlyStreamWriter&) = delete;
   ~PlyStreamWriter() {
@@ -88,9 +112,13 @@ class PlyStreamWriter {
     dlivo::detail::swallow_errors([this] { close(); });
   }
 
-  void open(const std::filesystem::path& path) {
+  /// With `color_times`, every vertex carries the color_time property (append's third
+  /// argument).
+  void open(const std::filesystem::path& path, bool color_times = false) {
     out_.open(path, "wb");
-    const std::string header = detail::ply_header(0);
+    color_times_ = color_times;
+    record_ = detail::ply_vertex_bytes(color_times);
+    const std::string header = detail::ply_header(0, color_times);
     count_offset_ = static_cast<long>(header.find("element vertex ") + 15);
     out_.write(header);
     out_.flush();
@@ -99,13 +127,16 @@ class PlyStreamWriter {
   }
   bool is_open() const { return out_.is_open(); }
 
+  /// Append a point; `color_time` [s] is written only by a writer opened with colour times.
   void append(const Eigen::Vector3f& p,
-              const std::array<std::uint8_t, 3>& color = detail::kPlyDefaultColor) {
+              const std::array<std::uint8_t, 3>& color = detail::kPlyDefaultColor,
+              double color_time = 0.0) {
     DLIVO_ENSURE(out_.is_open(), "PlyStreamWriter::append on a closed writer");
     detail::append_ply_vertex(buffer_, p, color);
+    if (color_times_) detail::append_ply_color_time(buffer_, color_time);
   }
   /// Points appended so far (flushed or not).
-  std::size_t size() const { return written_ + buffer_.size() / 15; }
+  std::size_t size() const { return written_ + buffer_.size() / record_; }
 
   void flush() {
     DLIVO_ENSURE(out_.is_open(), "PlyStreamWriter::flush on a closed writer");
@@ -113,7 +144,7 @@ class PlyStreamWriter {
       out_.seek(-1);
       out_.write(buffer_.data(), buffer_.size());
       out_.flush();
-      written_ += buffer_.size() / 15;
+      written_ += buffer_.size() / record_;
       buffer_.clear();
     }
     char digits[32];
@@ -133,6 +164,8 @@ class PlyStreamWriter {
   std::vector<char> buffer_;
   std::size_t written_ = 0;
   long count_offset_ = 0;
+  bool color_times_ = false;
+  std::size_t record_ = detail::ply_vertex_bytes(false);
 };
 
 namespace detail {
@@ -223,7 +256,7 @@ inline std::uint8_t ply_color_channel(double v, char type) {
 }  // namespace detail
 
 /// Reads the vertex element of a PLY file (ascii, binary little or big endian): x y z of any
-/// numeric type, red green blue when present. Other elements are skipped.
+/// numeric type, red green blue and color_time when present. Other elements are skipped.
 inline PlyCloud read_ply(const std::filesystem::path& path) {
   std::vector<char> file;
   detail::read_file_bytes(path, file);
@@ -290,7 +323,7 @@ inline PlyCloud read_ply(const std::filesystem::path& path) {
   std::size_t data_line = cursor.line_number();
   for (const auto& el : elements) {
     const bool is_vertex = el.name == "vertex";
-    int ix = -1, iy = -1, iz = -1, ir = -1, ig = -1, ib = -1;
+    int ix = -1, iy = -1, iz = -1, ir = -1, ig = -1, ib = -1, it = -1;
     for (std::size_t k = 0; k < el.properties.size(); ++k) {
       const auto& nm = el.properties[k].name;
       const int kk = static_cast<int>(k);
@@ -301,6 +334,7 @@ inline PlyCloud read_ply(const std::filesystem::path& path) {
       if (nm == "red") ir = kk;
       if (nm == "green") ig = kk;
       if (nm == "blue") ib = kk;
+      if (nm == "color_time") it = kk;
     }
     if (is_vertex) {
       DLIVO_ENSURE(ix >= 0 && iy >= 0 && iz >= 0,
@@ -322,6 +356,7 @@ inline PlyCloud read_ply(const std::filesystem::path& path) {
       const std::size_t fits = std::min(el.count, remaining / min_item);
       cloud.points.reserve(fits);
       if (ir >= 0 && ig >= 0 && ib >= 0) cloud.colors.reserve(fits);
+      if (it >= 0) cloud.color_times.reserve(fits);
     }
     std::vector<double> vals(el.properties.size(), 0.0);
     for (std::size_t i = 0; i < el.count; ++i) {
@@ -383,6 +418,7 @@ inline PlyCloud read_ply(const std::filesystem::path& path) {
                                   detail::ply_color_channel(vals[ig], el.properties[ig].type),
                                   detail::ply_color_channel(vals[ib], el.properties[ib].type)});
         }
+        if (it >= 0) cloud.color_times.push_back(vals[it]);
       }
     }
     if (is_vertex) break;  // nothing after the vertices is needed
