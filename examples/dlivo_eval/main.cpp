@@ -108,14 +108,18 @@ json report_json(const dlivo_eval::RunReport& rep) {
   }
   if (rep.color) {
     const auto& c = *rep.color;
-    j["colors"] = {{"mover_voxel_share", number(c.voxel_share())},
-                   {"mover_point_share", number(c.point_share())},
-                   {"colored_voxels", c.colored_voxels},
-                   {"mover_voxels", c.mover_voxels},
-                   {"colored_points", c.colored_points},
-                   {"mover_points", c.mover_points},
-                   {"unmatched_points", c.unmatched},
-                   {"voxel_size_m", c.voxel_size}};
+    j["colors"] = {
+        {"mover_voxel_share", number(c.voxel_share())},
+        {"mover_point_share", number(c.point_share())},
+        {"colored_voxels", c.colored_voxels},
+        {"mover_voxels", c.mover_voxels},
+        {"colored_points", c.colored_points},
+        {"mover_points", c.mover_points},
+        {"unmatched_points", c.unmatched},
+        {"voxel_size_m", c.voxel_size},
+        {"mover_points_on_movers", c.mover_on_movers ? json(*c.mover_on_movers) : json()},
+        {"mover_points_on_static", c.mover_on_static ? json(*c.mover_on_static) : json()},
+        {"near_distance_m", c.near_distance}};
   } else {
     j["colors"] = nullptr;
   }
@@ -179,6 +183,9 @@ void print_report(const dlivo_eval::RunReport& rep) {
         "  from a mover, points    %s   (%zu of %zu coloured points%s)\n",
         fixed(c.point_share(), 4).c_str(), c.mover_points, c.colored_points,
         c.unmatched ? (", " + std::to_string(c.unmatched) + " without image or pose").c_str() : "");
+    if (c.mover_on_movers && c.mover_on_static)
+      std::printf("  mover colours on        %zu mover returns, %zu static points (within %s m)\n",
+                  *c.mover_on_movers, *c.mover_on_static, fixed(c.near_distance, 2).c_str());
   } else {
     std::printf("  n/a\n");
   }

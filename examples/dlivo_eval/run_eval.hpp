@@ -58,7 +58,14 @@ struct ColorPart {
   std::size_t colored_voxels = 0;  ///< voxels (voxel_size) holding a camera-coloured point
   std::size_t mover_voxels = 0;    ///< of those, holding one coloured from a mover
   std::size_t unmatched = 0;       ///< coloured points whose image or pose was not found: unscored
-  double voxel_size = 0.1;         ///< [m]
+  /// Where the mover colours sit, when the ground-truth clouds are there (after the alignment
+  /// of the map part): on a mover's own return (within `near_distance` of a point of
+  /// gt/dynamic_points.pcd and not of gt/static_points.pcd: a mover point the cleaning kept),
+  /// or on static structure (within it of a static point: coloured through a mover).
+  std::optional<std::size_t> mover_on_movers, mover_on_static;
+  double near_distance = 0.03;                   ///< [m]
+  std::vector<Eigen::Vector3f> mover_positions;  ///< of the mover-coloured points (map frame)
+  double voxel_size = 0.1;                       ///< [m]
   double point_share() const {
     return colored_points ? static_cast<double>(mover_points) / colored_points : 0.0;
   }
@@ -211,12 +218,57 @@ ColorPart score_colors(const dlivo::io::PlyCloud& map, const std::vector<dlivo::
             mover = mover || inst.at(static_cast<int>(x), static_cast<int>(y)) != 0;
     }
     part.mover_points += mover;
+    if (mover) part.mover_positions.push_back(map.points[i]);
     bool& voxel = voxels[dlivo::voxel_key(map.points[i], inv)];
     voxel = voxel || mover;
   }
   part.colored_voxels = voxels.size();
   for (const auto& [key, mover] : voxels) part.mover_voxels += mover;
   return part;
+}
+
+/// Whether some point of a cloud lies within `radius` of a query: the cloud hashed into
+/// voxels of that edge, a query checks its own and the 26 around it.
+class NearPoints {
+ public:
+  NearPoints(const std::vector<Eigen::Vector3f>& points, double radius)
+      : radius2_(radius * radius), inv_(1.0 / radius) {
+    for (const Eigen::Vector3f& p : points)
+      if (p.allFinite()) cells_[dlivo::voxel_key(p.cast<double>(), inv_)].push_back(p);
+  }
+  bool near(const Eigen::Vector3d& q) const {
+    const dlivo::VoxelKey c = dlivo::voxel_key(q, inv_);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = cells_.find({c.x + dx, c.y + dy, c.z + dz});
+          if (it == cells_.end()) continue;
+          for (const Eigen::Vector3f& p : it->second)
+            if ((p.cast<double>() - q).squaredNorm() <= radius2_) return true;
+        }
+    return false;
+  }
+
+ private:
+  double radius2_, inv_;
+  std::unordered_map<dlivo::VoxelKey, std::vector<Eigen::Vector3f>, dlivo::VoxelKeyHash> cells_;
+};
+
+/// Sorts the mover colours of `part` onto movers and static structure (ColorPart).
+inline void locate_mover_colors(ColorPart& part, const std::vector<Eigen::Vector3f>& gt_static,
+                                const std::vector<Eigen::Vector3f>& gt_dynamic,
+                                const Eigen::Isometry3d& map_to_gt) {
+  const NearPoints on_static(gt_static, part.near_distance);
+  const NearPoints on_dynamic(gt_dynamic, part.near_distance);
+  std::size_t movers = 0, statics = 0;
+  for (const Eigen::Vector3f& p : part.mover_positions) {
+    const Eigen::Vector3d q = map_to_gt * p.cast<double>();
+    const bool s = on_static.near(q);
+    statics += s;
+    movers += !s && on_dynamic.near(q);
+  }
+  part.mover_on_movers = movers;
+  part.mover_on_static = statics;
 }
 
 /// The colour part of a run, or nullopt with a note saying what is missing.
@@ -292,23 +344,27 @@ inline RunReport evaluate_run(const fs::path& run_dir, const fs::path& seq_dir,
     return rep;
   }
   const auto map = dlivo::io::read_ply(map_path);
+  const Eigen::Isometry3d map_to_gt =
+      alignment ? alignment->isometry() : Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Vector3f> gt_points;
   if (!is_file(gt / "static_points.pcd")) {
     rep.notes.push_back("map: n/a (no gt/static_points.pcd in the sequence)");
   } else {
     MapPart part;
     part.voxel_size = voxel_settings.voxel_size;
     part.grid_offset = voxel_settings.grid_offset;
-    const auto gt_points = dlivo::io::read_pcd_xyz(gt / "static_points.pcd");
+    gt_points = dlivo::io::read_pcd_xyz(gt / "static_points.pcd");
     part.map_points = map.points.size();
     part.gt_points = gt_points.size();
     part.aligned = alignment.has_value();
     if (!part.aligned) rep.notes.push_back("map: compared unaligned (no ATE alignment available)");
-    part.metrics = dlivo::eval::voxel_metrics(
-        gt_points, map.points, voxel_settings,
-        alignment ? alignment->isometry() : Eigen::Isometry3d::Identity());
+    part.metrics = dlivo::eval::voxel_metrics(gt_points, map.points, voxel_settings, map_to_gt);
     rep.map = part;
   }
   rep.color = evaluate_colors(map, run_dir, seq_dir, voxel_settings.voxel_size, rep.notes);
+  if (rep.color && rep.map && is_file(gt / "dynamic_points.pcd"))
+    locate_mover_colors(*rep.color, gt_points, dlivo::io::read_pcd_xyz(gt / "dynamic_points.pcd"),
+                        map_to_gt);
   return rep;
 }
 

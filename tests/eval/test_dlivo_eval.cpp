@@ -166,6 +166,23 @@ TEST_CASE("dlivo_eval scores where the map's camera colours came from") {
   CHECK(j["colors"]["mover_voxels"] == 2);
   CHECK(j["colors"]["mover_point_share"].get<double>() == doctest::Approx(0.5));
   CHECK(j["colors"]["mover_voxel_share"].get<double>() == doctest::Approx(0.4));
+  CHECK(j["colors"]["mover_points_on_movers"] == nullptr);  // needs the ground-truth clouds
+
+  // With the ground truth's clouds and trajectory: the mover colours of (1, 0, 5) and
+  // (1.02, 0, 5) sit on a mover's returns, the one of (1.7, 0, 5) on static structure.
+  dlivo::io::write_tum(seq / "gt/trajectory.tum", est);
+  dlivo::io::write_pcd_xyz(seq / "gt/static_points.pcd",
+                           {map.points[0], map.points[3], map.points[4]});
+  dlivo::io::write_pcd_xyz(seq / "gt/dynamic_points.pcd",
+                           {map.points[1], Eigen::Vector3f(1.0f, 0.0f, 5.01f)});
+  const dlivo_test::ToolRun located =
+      dlivo_test::run_tool(exe, q(run_dir) + " " + q(seq) + " --json");
+  REQUIRE_MESSAGE(located.status == 0, located.output);
+  const auto jl = nlohmann::json::parse(located.output);
+  CHECK(jl["colors"]["mover_points"] == 3);
+  CHECK(jl["colors"]["mover_points_on_movers"] == 2);
+  CHECK(jl["colors"]["mover_points_on_static"] == 1);
+  fs::remove(seq / "gt/static_points.pcd");
 
   // A map without colour times (an older run, another tool's PLY): n/a with the reason.
   map.color_times.clear();
