@@ -39,6 +39,7 @@ struct Options {
   bool no_seen_again = false;
   bool no_vio = false;
   bool no_dynamic_patch_mask = false;
+  bool pending_masks_patches = false;
   double vio_sigma = -1.0;
   bool quiet = false;
   long max_scans = -1;
@@ -149,6 +150,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   settings.seen_again.enabled = !o.no_seen_again;
   settings.vio = !o.no_vio && reader.has_camera();
   settings.dynamic_patch_mask = !o.no_dynamic_patch_mask;
+  settings.pending_masks_patches = o.pending_masks_patches;
   if (o.vio_sigma > 0) settings.camera.vio.update.intensity_sigma = o.vio_sigma;
   dlivo::pipeline::Pipeline<> pipeline(reader.calibration(), settings, std::move(known));
 
@@ -294,6 +296,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-dynamic-patch-mask", o.no_dynamic_patch_mask,
                "ablation: the camera branch treats every LiDAR point as static (movers give "
                "depth, map points and patches; the LIO still leaves them out)");
+  app.add_flag("--pending-masks-patches", o.pending_masks_patches,
+               "points still pending a decision mask the photometric patches they touch, as "
+               "dynamic points do (by default they mask only the colouring)");
   app.add_option("--vio-sigma", o.vio_sigma,
                  "photometric noise per pixel [intensity, 0..255] (default 10): larger trusts "
                  "the camera less against the LiDAR")

@@ -13761,17 +13761,20 @@ class CameraBranch {
   }
 
   /// The VIO update of the frame (`T_B_C_offset`: body motion from the state time to the image
-  /// stamp), then the colouring pose. Ranges as vio::VioStage::process.
-  template <class Estimator, class StaticRange, class DynamicRange, class SurfaceOf>
+  /// stamp), then the colouring pose. Ranges as vio::VioStage::process; `patch_mask_W` masks
+  /// the photometric patches, `color_mask_W` the colouring.
+  template <class Estimator, class StaticRange, class PatchMaskRange, class ColorMaskRange,
+            class SurfaceOf>
   void run_vio(const Eigen::Isometry3d& T_B_offset, Estimator& estimator,
-               const StaticRange& static_W, const DynamicRange& dynamic_W, SurfaceOf&& surface_of) {
+               const StaticRange& static_W, const PatchMaskRange& patch_mask_W,
+               const ColorMaskRange& color_mask_W, SurfaceOf&& surface_of) {
     if (!have_current_) return;
-    info_.vio =
-        vio_.process(current_, T_B_offset * T_imu_cam_, estimator, static_W, dynamic_W, surface_of);
+    info_.vio = vio_.process(current_, T_B_offset * T_imu_cam_, estimator, static_W, patch_mask_W,
+                             surface_of);
     info_.vio_ran = true;
     T_CW_ = vio_.frame().T_CW();
     depth_view_ = &vio_.depth_map();
-    if (s_.color_map) build_color_mask(dynamic_W);
+    if (s_.color_map) build_color_mask(color_mask_W);
   }
 
   /// Without the VIO: the same depth and mask at a given body pose, for colouring only.
@@ -14982,6 +14985,13 @@ struct PipelineSettings {
   /// does: movers give depth and map points, and their patches stay in the update; the LIO
   /// still leaves them out.
   bool dynamic_patch_mask = true;
+  /// true: points still pending a decision also mask the photometric patches they touch, as
+  /// dynamic points do. false: they mask only the colouring (and, not being static, still
+  /// give no depth and no visual map points). A pending point is no known mover; on a
+  /// sensor that leaves much of a scan pending (a Mid-360 street drive: about 1,000 pending
+  /// points land in every image, each masking the 36 x 36 px coarsest footprint of a patch)
+  /// the mask covers the image and the VIO has nothing to update with.
+  bool pending_masks_patches = false;
   /// true: the LIO update also registers the points still pending a decision (only static
   /// ones ever enter the maps). A pending point is no known mover, and the points that wait
   /// are mostly sparse, far structure (on a Mid-360 street drive: median range 30 m against
@@ -15373,16 +15383,20 @@ class Pipeline {
       const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
       static_W_.clear();
       masked_W_.clear();
+      patch_masked_W_.clear();
       for (std::size_t i = 0; i < labels_.size(); ++i) {
         const dynamic::Label l = labels_[i];
-        if (l == dynamic::Label::kStatic || !settings_.dynamic_patch_mask)
+        if (l == dynamic::Label::kStatic || !settings_.dynamic_patch_mask) {
           static_W_.push_back(correction * world_[i]);
-        else if (l == dynamic::Label::kDynamic || l == dynamic::Label::kPending)
+        } else if (l == dynamic::Label::kDynamic || l == dynamic::Label::kPending) {
           masked_W_.push_back(correction * world_[i]);
+          if (l == dynamic::Label::kDynamic || settings_.pending_masks_patches)
+            patch_masked_W_.push_back(masked_W_.back());
+        }
       }
       if (estimator_ && settings_.vio && !map_built_this_frame_) {
         const Eigen::Isometry3d offset = estimator_->motion_offset(image->stamp_ns);
-        camera_->run_vio(offset, *estimator_, static_W_, masked_W_,
+        camera_->run_vio(offset, *estimator_, static_W_, patch_masked_W_, masked_W_,
                          [this](std::size_t i) { return surface_at(static_W_[i]); });
         T_upd_ = estimator_->pose();
       } else {
@@ -15649,7 +15663,7 @@ class Pipeline {
   std::vector<dynamic::Label> labels_;
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
-  std::vector<Eigen::Vector3f> static_W_, masked_W_;
+  std::vector<Eigen::Vector3f> static_W_, masked_W_, patch_masked_W_;
   std::vector<Eigen::Vector3f> returns_W_;  ///< world_ with the updated pose (update_maps)
   std::vector<HeldPoint> kept_, dropped_;
   search::VoxelHashMap<std::uint8_t> dynamic_cells_, near_dynamic_;

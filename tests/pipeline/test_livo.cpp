@@ -16,6 +16,7 @@ namespace {
 struct RunResult {
   double ate = 0.0;  ///< SE(3)-aligned position RMSE [m]
   std::size_t scans = 0, vio_updates = 0, vio_rejected = 0;
+  std::size_t vio_targets = 0;    ///< patches summed over the VIO updates
   std::size_t colored = 0;        ///< map points coloured from an image
   std::size_t colored_mover = 0;  ///< ... whose colour pixel shows a mover
 };
@@ -78,6 +79,7 @@ RunResult run(const dlivo::sim::SequenceSpec& spec, const Tweak& tweak = {}) {
     est.push_back(frame.pose);
     truth.push_back(gen.pose_at(frame.end_ns));
     if (frame.camera.vio.updated) ++out.vio_updates;
+    out.vio_targets += static_cast<std::size_t>(frame.camera.vio.targets);
     if (frame.camera.vio.rejected) ++out.vio_rejected;
     // The pipeline colours a point from the image of the scan that adds it.
     Eigen::Isometry3d T_WB = Eigen::Isometry3d::Identity();
@@ -132,4 +134,28 @@ TEST_CASE("the coloured map takes almost no colour from movers") {
   // from its points (see CameraBranchSettings::color_mask_margin).
   CHECK(share < 0.01);
   CHECK(r.ate < 0.05);
+}
+
+TEST_CASE("only dynamic points mask photometric patches unless pending ones are asked to") {
+  // Pending points mask the colouring but, by default, not the patches: on a sparse sensor
+  // (the Mid-360 street drive) they covered the image and left the VIO with nothing to
+  // update with (docs/vio.md). Here the walk's pending points are few, so the masked run
+  // keeps fewer patches, not none.
+  dlivo::sim::SequenceSpec spec;
+  spec.scene = "office";
+  spec.lidar = "os1-32";
+  spec.motion = "walk";
+  spec.seconds = 4.0;
+  spec.seed = 5;
+  spec.crowd = true;
+  const RunResult open = run(spec);
+  const RunResult masked = run(spec, [](auto& s) { s.pending_masks_patches = true; });
+  MESSAGE("office crowd 4 s: " << open.vio_targets << " patches in " << open.vio_updates
+                               << " VIO updates (ATE " << open.ate * 100 << " cm); with pending "
+                               << "points masking patches " << masked.vio_targets << " in "
+                               << masked.vio_updates << " (ATE " << masked.ate * 100 << " cm)");
+  REQUIRE(open.vio_updates > open.scans / 2);
+  CHECK(masked.vio_targets < open.vio_targets);
+  CHECK(masked.vio_targets > open.vio_targets / 2);
+  CHECK(open.ate < 0.05);
 }

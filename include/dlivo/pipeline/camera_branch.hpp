@@ -138,17 +138,20 @@ class CameraBranch {
   }
 
   /// The VIO update of the frame (`T_B_C_offset`: body motion from the state time to the image
-  /// stamp), then the colouring pose. Ranges as vio::VioStage::process.
-  template <class Estimator, class StaticRange, class DynamicRange, class SurfaceOf>
+  /// stamp), then the colouring pose. Ranges as vio::VioStage::process; `patch_mask_W` masks
+  /// the photometric patches, `color_mask_W` the colouring.
+  template <class Estimator, class StaticRange, class PatchMaskRange, class ColorMaskRange,
+            class SurfaceOf>
   void run_vio(const Eigen::Isometry3d& T_B_offset, Estimator& estimator,
-               const StaticRange& static_W, const DynamicRange& dynamic_W, SurfaceOf&& surface_of) {
+               const StaticRange& static_W, const PatchMaskRange& patch_mask_W,
+               const ColorMaskRange& color_mask_W, SurfaceOf&& surface_of) {
     if (!have_current_) return;
-    info_.vio =
-        vio_.process(current_, T_B_offset * T_imu_cam_, estimator, static_W, dynamic_W, surface_of);
+    info_.vio = vio_.process(current_, T_B_offset * T_imu_cam_, estimator, static_W, patch_mask_W,
+                             surface_of);
     info_.vio_ran = true;
     T_CW_ = vio_.frame().T_CW();
     depth_view_ = &vio_.depth_map();
-    if (s_.color_map) build_color_mask(dynamic_W);
+    if (s_.color_map) build_color_mask(color_mask_W);
   }
 
   /// Without the VIO: the same depth and mask at a given body pose, for colouring only.

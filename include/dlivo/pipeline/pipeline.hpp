@@ -379,16 +379,20 @@ class Pipeline {
       const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
       static_W_.clear();
       masked_W_.clear();
+      patch_masked_W_.clear();
       for (std::size_t i = 0; i < labels_.size(); ++i) {
         const dynamic::Label l = labels_[i];
-        if (l == dynamic::Label::kStatic || !settings_.dynamic_patch_mask)
+        if (l == dynamic::Label::kStatic || !settings_.dynamic_patch_mask) {
           static_W_.push_back(correction * world_[i]);
-        else if (l == dynamic::Label::kDynamic || l == dynamic::Label::kPending)
+        } else if (l == dynamic::Label::kDynamic || l == dynamic::Label::kPending) {
           masked_W_.push_back(correction * world_[i]);
+          if (l == dynamic::Label::kDynamic || settings_.pending_masks_patches)
+            patch_masked_W_.push_back(masked_W_.back());
+        }
       }
       if (estimator_ && settings_.vio && !map_built_this_frame_) {
         const Eigen::Isometry3d offset = estimator_->motion_offset(image->stamp_ns);
-        camera_->run_vio(offset, *estimator_, static_W_, masked_W_,
+        camera_->run_vio(offset, *estimator_, static_W_, patch_masked_W_, masked_W_,
                          [this](std::size_t i) { return surface_at(static_W_[i]); });
         T_upd_ = estimator_->pose();
       } else {
@@ -655,7 +659,7 @@ class Pipeline {
   std::vector<dynamic::Label> labels_;
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
-  std::vector<Eigen::Vector3f> static_W_, masked_W_;
+  std::vector<Eigen::Vector3f> static_W_, masked_W_, patch_masked_W_;
   std::vector<Eigen::Vector3f> returns_W_;  ///< world_ with the updated pose (update_maps)
   std::vector<HeldPoint> kept_, dropped_;
   search::VoxelHashMap<std::uint8_t> dynamic_cells_, near_dynamic_;

@@ -33,6 +33,13 @@ struct PipelineSettings {
   /// does: movers give depth and map points, and their patches stay in the update; the LIO
   /// still leaves them out.
   bool dynamic_patch_mask = true;
+  /// true: points still pending a decision also mask the photometric patches they touch, as
+  /// dynamic points do. false: they mask only the colouring (and, not being static, still
+  /// give no depth and no visual map points). A pending point is no known mover; on a
+  /// sensor that leaves much of a scan pending (a Mid-360 street drive: about 1,000 pending
+  /// points land in every image, each masking the 36 x 36 px coarsest footprint of a patch)
+  /// the mask covers the image and the VIO has nothing to update with.
+  bool pending_masks_patches = false;
   /// true: the LIO update also registers the points still pending a decision (only static
   /// ones ever enter the maps). A pending point is no known mover, and the points that wait
   /// are mostly sparse, far structure (on a Mid-360 street drive: median range 30 m against
