@@ -142,15 +142,10 @@ inline std::optional<LabelPart> evaluate_labels(const fs::path& run_labels,
 /// The entry of `sorted` (ascending) nearest to `t` within `tolerance`, or -1.
 inline std::ptrdiff_t nearest_stamp(const std::vector<dlivo::TimeNs>& sorted, dlivo::TimeNs t,
                                     dlivo::TimeNs tolerance) {
-  const auto it = std::lower_bound(sorted.begin(), sorted.end(), t);
-  std::ptrdiff_t best = -1;
-  dlivo::TimeNs best_gap = tolerance + 1;
-  for (auto c : {it, it == sorted.begin() ? it : it - 1}) {
-    if (c == sorted.end()) continue;
-    const dlivo::TimeNs gap = *c > t ? *c - t : t - *c;
-    if (gap < best_gap) best = c - sorted.begin(), best_gap = gap;
-  }
-  return best;
+  if (sorted.empty()) return -1;
+  const std::size_t i = dlivo::eval::detail::nearest_stamp(sorted, t);
+  const dlivo::TimeNs gap = sorted[i] > t ? sorted[i] - t : t - sorted[i];
+  return gap <= tolerance ? static_cast<std::ptrdiff_t>(i) : -1;
 }
 
 /// The colour part: every camera-coloured point of the map (its color_time) projected into
@@ -168,14 +163,21 @@ ColorPart score_colors(const dlivo::io::PlyCloud& map, const std::vector<dlivo::
     image_files[static_cast<dlivo::TimeNs>(ns)] = e.path();
   }
   for (const auto& [stamp, path] : image_files) image_stamps.push_back(stamp);
-  std::vector<dlivo::TimeNs> pose_stamps;
-  for (const auto& p : est) pose_stamps.push_back(p.stamp_ns);
-  // Both sorted: trajectory files are written in time order, but do not rely on it.
-  std::vector<std::size_t> pose_order(est.size());
-  for (std::size_t i = 0; i < est.size(); ++i) pose_order[i] = i;
-  std::sort(pose_order.begin(), pose_order.end(),
+  // The camera pose of each estimated pose, by stamp (trajectory files are written in time
+  // order, but do not rely on it).
+  std::vector<std::size_t> order(est.size());
+  for (std::size_t i = 0; i < est.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
             [&](std::size_t a, std::size_t b) { return est[a].stamp_ns < est[b].stamp_ns; });
-  std::sort(pose_stamps.begin(), pose_stamps.end());
+  std::vector<dlivo::TimeNs> pose_stamps;
+  std::vector<Eigen::Isometry3d> T_CW;
+  for (const std::size_t i : order) {
+    Eigen::Isometry3d T_WB = Eigen::Isometry3d::Identity();
+    T_WB.linear() = est[i].q.normalized().toRotationMatrix();
+    T_WB.translation() = est[i].p;
+    pose_stamps.push_back(est[i].stamp_ns);
+    T_CW.push_back((T_WB * T_imu_cam).inverse());
+  }
   constexpr dlivo::TimeNs kTolerance = 1000000;  // 1 ms: a double seconds stamp rounds to ~0.2 us
 
   ColorPart part;
@@ -203,11 +205,7 @@ ColorPart score_colors(const dlivo::io::PlyCloud& map, const std::vector<dlivo::
       loaded = images.emplace(image_stamp, std::move(im)).first;
     }
     const dlivo::Image& inst = loaded->second;
-    const dlivo::StampedPose& T = est[pose_order[static_cast<std::size_t>(pose)]];
-    Eigen::Isometry3d T_WB = Eigen::Isometry3d::Identity();
-    T_WB.linear() = T.q.normalized().toRotationMatrix();
-    T_WB.translation() = T.p;
-    const Eigen::Vector3d p_C = (T_WB * T_imu_cam).inverse() * map.points[i].cast<double>();
+    const Eigen::Vector3d p_C = T_CW[static_cast<std::size_t>(pose)] * map.points[i].cast<double>();
     Eigen::Vector2d u = Eigen::Vector2d::Zero();
     bool mover = false;
     if (camera.project(p_C, u)) {
