@@ -35,6 +35,7 @@ struct Options {
   bool no_dynamic = false;
   bool no_td = false;
   bool no_sparse_read = false;
+  bool no_ground_rule = false;
   bool no_visibility = false;
   bool no_seen_again = false;
   bool no_vio = false;
@@ -146,6 +147,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   settings.dynamic = !o.no_dynamic;
   settings.time_delayed = !o.no_td;
   settings.detector.read_sparse_at_last_retry = !o.no_sparse_read;
+  settings.detector.ground.enabled = !o.no_ground_rule;
   settings.visibility.enabled = !o.no_visibility;
   settings.seen_again.enabled = !o.no_seen_again;
   settings.vio = !o.no_vio && reader.has_camera();
@@ -286,6 +288,10 @@ int main(int argc, char** argv) {
                "the paper's rule: a queued point still short of K neighbours at its last retry "
                "is discarded (by default it is read from the neighbours it has, and kept if "
                "stable)");
+  app.add_flag("--no-ground-rule", o.no_ground_rule,
+               "a queued point still undecided at its last retry is discarded even when it lies on "
+               "the ground (by default the lowest, flat surface of its column, well below the "
+               "sensor, is static)");
   app.add_flag("--no-visibility", o.no_visibility,
                "map points do not wait for later scans to confirm them (none is dropped when "
                "seen through, and no dynamic point is relabelled static when seen again)");

@@ -1905,266 +1905,25 @@ class DelayedQueue {
 // DetectorSettings: every setting of the dynamic detector in one plain struct, with the
 // paper's defaults (K = 20, >= 3 temporal bins, 6 retries, 1 s window) and units on each field.
 
-// ---- begin dlivo/dynamic/mover_memory.hpp ----
-// MoverMemory: beyond the paper. Remember where movers were confirmed dynamic, so that a
-// pedestrian who stops for a few seconds keeps its dynamic label instead of turning stable
-// (and leaking into the map) once the short-term window holds only its resting pose.
+// ---- begin dlivo/dynamic/ground_rule.hpp ----
+// Ground rule: beyond the paper. An undecided point that lies on the ground is static.
 //
-// The memory is a voxel set refreshed only by points of clusters the consistency check
-// accepted (moving evidence), never by the points it relabels itself, so it fades exactly
-// `duration` seconds after the mover last moved. Voxels that are part of recent static
-// structure are never relabelled, so a walk past a wall does not mark the wall dynamic.
+// Far ground is the sparsest structure a LiDAR sees: hit at grazing incidence, beyond the
+// near edge of the field of view (a Mid-360 on a car sees the road only from 14 m on), each
+// spot gets a few returns per second and never gathers K neighbours. The delayed queue then
+// discards it, and the maps lose the one surface that holds a vehicle's height: on a
+// generated Mid-360 street drive with ground-truth poses, 98 % of the road's 0.1 m voxels
+// were missing from the static map. Movers stand on the ground but are not part of it: a
+// point is ground when it is the lowest surface of its column in the short-term map, that
+// surface spreads both ways (wider than a foot, unlike one scan line across a vertical face) and
+// the point lies well below the sensor. A mover's points have its own lower body or the ground
+// under them in their column, and a foot's patch is too narrow. The world's z axis must be up
+// (gravity-aligned, as the estimator's world is).
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 
-// ---- begin dlivo/dynamic/recent_voxels.hpp ----
-// RecentVoxels: which voxels held a point of some kind recently: when last, since when without
-// a break, and in how many of the last 32 frames. Backs the short-term static voxel map of the
-// spatial consistency check (where persistence separates structure from the passing trace of a
-// mover) and the mover memory (where recency is what counts).
-
-#include <Eigen/Core>
-#include <cstddef>
-#include <cstdint>
-#include <limits>
-#include <vector>
-
-
-namespace dlivo::dynamic {
-
-class RecentVoxels {
- public:
-  explicit RecentVoxels(double voxel_size = 0.2) { set_voxel_size(voxel_size); }
-
-  void set_voxel_size(double size) {
-    DLIVO_ENSURE(size > 0.0, "RecentVoxels: voxel size must be positive");
-    inv_ = static_cast<float>(1.0 / size);
-    clear();
-  }
-  void reserve(std::size_t voxels) {
-    voxels_.reserve(voxels);
-    stale_.reserve(voxels);
-  }
-
-  float inv_voxel_size() const { return inv_; }
-  VoxelKey key_of(const Eigen::Vector3f& p) const {
-    return search::voxel_of(p.x(), p.y(), p.z(), inv_);
-  }
-
-  /// Start frame number `frame` (increasing by one per frame) at time t [s].
-  void begin_frame(std::uint32_t frame) {
-    frame_ = frame;
-    cached_ = nullptr;
-  }
-
-  /// Record a point at time t [s on the owner's clock] in the current frame. Consecutive
-  /// marks of one voxel (the usual case in scan order) cost no hash lookup. Returns whether
-  /// this mark started a new streak (then the voxel's flag is cleared).
-  bool mark(const Eigen::Vector3f& p, float t) {
-    const VoxelKey k = key_of(p);
-    Cell* v = cached_;
-    if (v == nullptr || k != cached_key_) {
-      auto [value, inserted] = voxels_.try_emplace(k, Cell{t, t, 1u, frame_, 0});
-      cached_key_ = k;
-      cached_ = value;
-      if (inserted) return true;
-      v = value;
-    }
-    v->frames = shifted(*v) | 1u;
-    v->frame = frame_;
-    if (t > v->last) {
-      const bool restart = t - v->last > max_gap_;
-      if (restart) v->first = t, v->flag = 0;  // a break: a new streak starts
-      v->last = t;
-      return restart;
-    }
-    return false;
-  }
-
-  /// A caller's byte per voxel, cleared when a streak starts (0 for unknown voxels).
-  void set_flag(const Eigen::Vector3f& p, std::uint8_t flag) {
-    if (Cell* v = voxels_.find(key_of(p))) v->flag = flag;
-  }
-  std::uint8_t flag(const Eigen::Vector3f& p) const {
-    const Cell* v = voxels_.find(key_of(p));
-    return v == nullptr ? 0 : v->flag;
-  }
-  /// The box of the voxel of p.
-  void voxel_box(const Eigen::Vector3f& p, Eigen::Vector3f& lo, Eigen::Vector3f& hi) const {
-    const VoxelKey k = key_of(p);
-    const float s = 1.0f / inv_;
-    lo =
-        Eigen::Vector3f(static_cast<float>(k.x), static_cast<float>(k.y), static_cast<float>(k.z)) *
-        s;
-    hi = lo + Eigen::Vector3f::Constant(s);
-  }
-
-  /// Whether the voxel of p was marked at or after `since`.
-  bool recent(const Eigen::Vector3f& p, float since) const {
-    const Cell* v = voxels_.find(key_of(p));
-    return v != nullptr && v->last >= since;
-  }
-  /// Whether the voxel of p was marked in at least `min_frames` of the last 32 frames.
-  bool persistent(const Eigen::Vector3f& p, int min_frames) const {
-    const Cell* v = voxels_.find(key_of(p));
-    return v != nullptr && popcount(shifted(*v)) >= min_frames;
-  }
-
-  /// Start of the current streak of marks (marks no more than max_gap apart) of the voxel of
-  /// p [s], or +infinity if it was never marked.
-  float streak_start(const Eigen::Vector3f& p) const {
-    const Cell* v = voxels_.find(key_of(p));
-    return v == nullptr ? std::numeric_limits<float>::infinity() : v->first;
-  }
-  /// Marks further apart than this start a new streak [s].
-  void set_max_gap(float gap) { max_gap_ = gap; }
-
-  /// How many of the most recent frames, up to and including the current one, marked the
-  /// voxel of p without a gap (0 if not marked in the current frame).
-  int consecutive(const Eigen::Vector3f& p) const {
-    const Cell* v = voxels_.find(key_of(p));
-    if (v == nullptr) return 0;
-    std::uint32_t bits = shifted(*v);
-    int n = 0;
-    for (; (bits & 1u) != 0 && n < 32; bits >>= 1) ++n;
-    return n;
-  }
-
-  /// Drop voxels last marked before `since`.
-  void prune(float since) {
-    cached_ = nullptr;
-    stale_.clear();
-    voxels_.for_each([&](const VoxelKey& k, const Cell& v) {
-      if (v.last < since) stale_.push_back(k);
-    });
-    for (const VoxelKey& k : stale_) voxels_.erase(k);
-  }
-
-  /// Move every stored time by -dt (the owner moved its clock epoch forward by dt).
-  void shift_times(float dt) {
-    cached_ = nullptr;
-    stale_.clear();
-    voxels_.for_each([&](const VoxelKey& k, const Cell&) { stale_.push_back(k); });
-    for (const VoxelKey& k : stale_) {
-      Cell* v = voxels_.find(k);
-      v->first -= dt;
-      v->last -= dt;
-    }
-  }
-
-  std::size_t size() const { return voxels_.size(); }
-  bool empty() const { return voxels_.empty(); }
-  void clear() {
-    voxels_.clear();
-    cached_ = nullptr;
-  }
-
- private:
-  struct Cell {
-    float first;           ///< start of the current streak [s]
-    float last;            ///< last mark [s]
-    std::uint32_t frames;  ///< bit i: marked i frames before `frame`
-    std::uint32_t frame;   ///< frame of the last mark
-    std::uint8_t flag;     ///< the caller's
-  };
-
-  /// The frame bits of v as seen from the current frame.
-  std::uint32_t shifted(const Cell& v) const {
-    const std::uint32_t age = frame_ - v.frame;
-    return age >= 32 ? 0u : v.frames << age;
-  }
-  static int popcount(std::uint32_t x) {
-    int n = 0;
-    for (; x != 0; x &= x - 1) ++n;
-    return n;
-  }
-
-  float inv_ = 5.0f;
-  float max_gap_ = 0.35f;
-  std::uint32_t frame_ = 0;
-  search::VoxelHashMap<Cell> voxels_;
-  std::vector<VoxelKey> stale_;
-  VoxelKey cached_key_;
-  Cell* cached_ = nullptr;
-};
-
-}  // namespace dlivo::dynamic
-// ---- end dlivo/dynamic/recent_voxels.hpp ----
-
-namespace dlivo::dynamic {
-
-struct MoverMemorySettings {
-  bool enabled = true;      ///< false: no memory; a mover that stops reads static at once
-  double duration = 3.0;    ///< a confirmed mover stays dynamic this long after it stops [s]
-  double voxel_size = 0.2;  ///< voxel of the memory [m]
-  /// With a moving sensor a stable reading is overridden only this long after the last
-  /// confirmation (pending points still get `duration`) [s]: the memory cannot tell a stopped
-  /// mover from structure the mover uncovered that the sensor had never seen before (the floor
-  /// under a passer-by's feet, a wall behind them), so the trail it keeps is short.
-  double moving_sensor_duration = 1.0;
-};
-
-class MoverMemory {
- public:
-  explicit MoverMemory(const MoverMemorySettings& s = {}) { configure(s); }
-  void configure(const MoverMemorySettings& s) {
-    settings_ = s;
-    voxels_.set_voxel_size(s.voxel_size);
-  }
-  const MoverMemorySettings& settings() const { return settings_; }
-
-  /// Record a point of an accepted dynamic cluster at time t. `was_occupied(lo, hi)` is asked
-  /// once per new stay, whether the voxel box [lo, hi] held anything before the mover came:
-  /// such a voxel holds structure too (a floor under the feet) and is never relabelled.
-  template <typename WasOccupied>
-  void remember(const Eigen::Vector3f& p, float t, WasOccupied&& was_occupied) {
-    if (!voxels_.mark(p, t)) return;
-    Eigen::Vector3f lo, hi;
-    voxels_.voxel_box(p, lo, hi);
-    voxels_.set_flag(p, was_occupied(lo, hi) ? 1 : 0);
-  }
-  /// Whether p's memory voxel held structure before the mover came (see remember()).
-  bool shared_with_structure(const Eigen::Vector3f& p) const { return voxels_.flag(p) != 0; }
-  /// `keep` [s]: how far back confirmations must stay queryable (the delayed queue's span).
-  void begin_frame(std::uint32_t frame) { voxels_.begin_frame(frame); }
-  void end_frame(float t_now, float keep = 0.0f) {
-    const float horizon = std::max(static_cast<float>(settings_.duration), keep);
-    if (++frames_ % 10 == 0) voxels_.prune(t_now - horizon);
-  }
-
-  /// Whether p lies where a mover was confirmed within the memory's duration before t_now,
-  /// in a voxel that held no structure before it came.
-  bool holds(const Eigen::Vector3f& p, float t_now) const {
-    return holds_for(p, t_now, settings_.duration);
-  }
-  /// holds() with another duration [s] (at most the memory's own).
-  bool holds_for(const Eigen::Vector3f& p, float t_now, double duration) const {
-    return settings_.enabled && !voxels_.empty() &&
-           voxels_.recent(p, t_now - static_cast<float>(std::min(duration, settings_.duration))) &&
-           !shared_with_structure(p);
-  }
-  /// Whether a mover was confirmed at p at or after `since`, whether or not the memory is
-  /// enabled for relabelling (the delayed queue asks this about its points' own times).
-  bool confirmed_since(const Eigen::Vector3f& p, float since) const {
-    return !voxels_.empty() && voxels_.recent(p, since) && !shared_with_structure(p);
-  }
-  /// When the mover's current stay at p began [s] (+infinity if none).
-  float arrival(const Eigen::Vector3f& p) const { return voxels_.streak_start(p); }
-  /// The memory voxel of p: every answer above is the same for points of one voxel.
-  VoxelKey key_of(const Eigen::Vector3f& p) const { return voxels_.key_of(p); }
-  bool empty() const { return voxels_.empty(); }
-  void shift_times(float dt) { voxels_.shift_times(dt); }
-  void clear() { voxels_.clear(); }
-
- private:
-  MoverMemorySettings settings_;
-  RecentVoxels voxels_;
-  unsigned frames_ = 0;
-};
-
-}  // namespace dlivo::dynamic
-// ---- end dlivo/dynamic/mover_memory.hpp ----
 // ---- begin dlivo/dynamic/short_term_map.hpp ----
 // ShortTermMap: the last `window` seconds of motion-compensated world points, dense (not
 // downsampled, not dynamic-filtered), each with its time, for 4D neighbourhood search.
@@ -2711,6 +2470,22 @@ class ShortTermMap {
                         });
   }
 
+  /// Call f(const TimedPoint&) for the points of every voxel that overlaps the box [lo, hi]
+  /// (the caller tests the box itself), until f returns true; whether it did.
+  template <typename F>
+  bool any_point_near_box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, F&& f) const {
+    const float inv = grid_.inv_voxel_size();
+    return any_voxel_in(search::voxel_of(lo.x(), lo.y(), lo.z(), inv),
+                        search::voxel_of(hi.x(), hi.y(), hi.z(), inv),
+                        [&](const VoxelKey&, const search::TimedVoxelGrid::VoxelRecord& v) {
+                          const search::TimedPoint* b = grid_.block(v);
+                          const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
+                          for (std::uint32_t i = 0; i < v.size; ++i)
+                            if (f(b[(v.head + i) & mask])) return true;
+                          return false;
+                        });
+  }
+
   /// The points within `radius` of p taken at or after `t` (local clock), counted up to
   /// `limit`. Every voxel keeps its points in insertion order, so the newest scans are the
   /// tail of each voxel's ring: the walk stops at the first older point, and touches only
@@ -2859,6 +2634,337 @@ class ShortTermMap {
 
 }  // namespace dlivo::dynamic
 // ---- end dlivo/dynamic/short_term_map.hpp ----
+
+namespace dlivo::dynamic {
+
+struct GroundRuleSettings {
+  /// false: the paper's rule, a point undecided at its last retry is discarded.
+  bool enabled = true;
+  double radius = 1.0;  ///< horizontal radius of the column around the point [m]
+  double band = 0.1;    ///< points within this height of the point lie on its surface [m]
+  /// The column reaches this far below the band: a point with any return there is on
+  /// something standing (a mover's body, a car, a table), not on the ground [m].
+  double depth = 1.0;
+  /// Lower returns are looked for out to this horizontal radius, below a cone that falls by
+  /// max_grade per metre from the band's floor (ground may slope): a car's hood or roof is
+  /// the lowest surface of its own column when the car hides the road under it, but not
+  /// of this wider one [m].
+  double below_radius = 2.5;
+  double max_grade = 0.1;  ///< [m/m]
+  int min_support = 4;     ///< window points on the surface in the column, the point's own too []
+  /// Their horizontal spread across its narrowest direction (standard deviation) [m]: a patch
+  /// of ground spreads both ways, one scan line across a car's side or a wall's foot does not,
+  /// nor does a foot.
+  double min_spread = 0.15;
+  /// The point lies at least this far below the sensor: further than the hood or roof of a car
+  /// driving alongside a car-mounted sensor, whose top moves along itself, unseen by S-T
+  /// normals, with its sides and the road under it below the field of view [m].
+  double min_below_sensor = 1.0;
+};
+
+inline void validate(const GroundRuleSettings& s) {
+  DLIVO_ENSURE(s.radius > 0.0 && s.band > 0.0 && s.depth >= 0.0 && s.below_radius >= 0.0 &&
+                   s.max_grade >= 0.0 && s.min_support >= 1 && s.min_spread >= 0.0,
+               "GroundRuleSettings: radius and band must be positive, depth, below_radius, "
+               "max_grade and min_spread non-negative, min_support at least 1");
+}
+
+/// Whether q (world frame, z up), taken by a sensor at `origin`, lies on the ground by the
+/// rule above, judged on the points of the short-term map.
+inline bool on_ground(const ShortTermMap& map, const Eigen::Vector3f& q,
+                      const Eigen::Vector3f& origin, const GroundRuleSettings& s) {
+  if (!s.enabled || q.z() > origin.z() - static_cast<float>(s.min_below_sensor)) return false;
+  const auto r = static_cast<float>(s.radius), band = static_cast<float>(s.band);
+  const auto wide = static_cast<float>(std::max(s.radius, s.below_radius));
+  const auto grade = static_cast<float>(s.max_grade);
+  const float r2 = r * r, wide2 = wide * wide, floor = q.z() - band;
+  const Eigen::Vector3f lo(q.x() - wide, q.y() - wide, floor - static_cast<float>(s.depth));
+  const Eigen::Vector3f hi(q.x() + wide, q.y() + wide, q.z() + band);
+  int support = 0;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d sum_sq = Eigen::Matrix2d::Zero();
+  const bool below = map.any_point_near_box(lo, hi, [&](const search::TimedPoint& p) {
+    const float dx = p.x - q.x(), dy = p.y - q.y(), d2 = dx * dx + dy * dy;
+    if (d2 > wide2 || p.z < lo.z() || p.z > hi.z()) return false;
+    if (p.z < floor - grade * std::sqrt(d2)) return true;  // a lower surface: q stands on it
+    if (d2 > r2 || p.z < floor) return false;
+    ++support;
+    const Eigen::Vector2d d(dx, dy);
+    sum += d;
+    sum_sq += d * d.transpose();
+    return false;
+  });
+  if (below || support < s.min_support) return false;
+  const Eigen::Vector2d mean = sum / support;
+  const Eigen::Matrix2d cov = sum_sq / support - mean * mean.transpose();
+  // Smallest eigenvalue of the symmetric 2 x 2 spread.
+  const double half_trace = 0.5 * cov.trace();
+  const double gap = std::sqrt(std::max(0.0, half_trace * half_trace - cov.determinant()));
+  return half_trace - gap >= s.min_spread * s.min_spread;
+}
+
+}  // namespace dlivo::dynamic
+// ---- end dlivo/dynamic/ground_rule.hpp ----
+// ---- begin dlivo/dynamic/mover_memory.hpp ----
+// MoverMemory: beyond the paper. Remember where movers were confirmed dynamic, so that a
+// pedestrian who stops for a few seconds keeps its dynamic label instead of turning stable
+// (and leaking into the map) once the short-term window holds only its resting pose.
+//
+// The memory is a voxel set refreshed only by points of clusters the consistency check
+// accepted (moving evidence), never by the points it relabels itself, so it fades exactly
+// `duration` seconds after the mover last moved. Voxels that are part of recent static
+// structure are never relabelled, so a walk past a wall does not mark the wall dynamic.
+
+#include <Eigen/Core>
+#include <algorithm>
+
+// ---- begin dlivo/dynamic/recent_voxels.hpp ----
+// RecentVoxels: which voxels held a point of some kind recently: when last, since when without
+// a break, and in how many of the last 32 frames. Backs the short-term static voxel map of the
+// spatial consistency check (where persistence separates structure from the passing trace of a
+// mover) and the mover memory (where recency is what counts).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+
+namespace dlivo::dynamic {
+
+class RecentVoxels {
+ public:
+  explicit RecentVoxels(double voxel_size = 0.2) { set_voxel_size(voxel_size); }
+
+  void set_voxel_size(double size) {
+    DLIVO_ENSURE(size > 0.0, "RecentVoxels: voxel size must be positive");
+    inv_ = static_cast<float>(1.0 / size);
+    clear();
+  }
+  void reserve(std::size_t voxels) {
+    voxels_.reserve(voxels);
+    stale_.reserve(voxels);
+  }
+
+  float inv_voxel_size() const { return inv_; }
+  VoxelKey key_of(const Eigen::Vector3f& p) const {
+    return search::voxel_of(p.x(), p.y(), p.z(), inv_);
+  }
+
+  /// Start frame number `frame` (increasing by one per frame) at time t [s].
+  void begin_frame(std::uint32_t frame) {
+    frame_ = frame;
+    cached_ = nullptr;
+  }
+
+  /// Record a point at time t [s on the owner's clock] in the current frame. Consecutive
+  /// marks of one voxel (the usual case in scan order) cost no hash lookup. Returns whether
+  /// this mark started a new streak (then the voxel's flag is cleared).
+  bool mark(const Eigen::Vector3f& p, float t) {
+    const VoxelKey k = key_of(p);
+    Cell* v = cached_;
+    if (v == nullptr || k != cached_key_) {
+      auto [value, inserted] = voxels_.try_emplace(k, Cell{t, t, 1u, frame_, 0});
+      cached_key_ = k;
+      cached_ = value;
+      if (inserted) return true;
+      v = value;
+    }
+    v->frames = shifted(*v) | 1u;
+    v->frame = frame_;
+    if (t > v->last) {
+      const bool restart = t - v->last > max_gap_;
+      if (restart) v->first = t, v->flag = 0;  // a break: a new streak starts
+      v->last = t;
+      return restart;
+    }
+    return false;
+  }
+
+  /// A caller's byte per voxel, cleared when a streak starts (0 for unknown voxels).
+  void set_flag(const Eigen::Vector3f& p, std::uint8_t flag) {
+    if (Cell* v = voxels_.find(key_of(p))) v->flag = flag;
+  }
+  std::uint8_t flag(const Eigen::Vector3f& p) const {
+    const Cell* v = voxels_.find(key_of(p));
+    return v == nullptr ? 0 : v->flag;
+  }
+  /// The box of the voxel of p.
+  void voxel_box(const Eigen::Vector3f& p, Eigen::Vector3f& lo, Eigen::Vector3f& hi) const {
+    const VoxelKey k = key_of(p);
+    const float s = 1.0f / inv_;
+    lo =
+        Eigen::Vector3f(static_cast<float>(k.x), static_cast<float>(k.y), static_cast<float>(k.z)) *
+        s;
+    hi = lo + Eigen::Vector3f::Constant(s);
+  }
+
+  /// Whether the voxel of p was marked at or after `since`.
+  bool recent(const Eigen::Vector3f& p, float since) const {
+    const Cell* v = voxels_.find(key_of(p));
+    return v != nullptr && v->last >= since;
+  }
+  /// Whether the voxel of p was marked in at least `min_frames` of the last 32 frames.
+  bool persistent(const Eigen::Vector3f& p, int min_frames) const {
+    const Cell* v = voxels_.find(key_of(p));
+    return v != nullptr && popcount(shifted(*v)) >= min_frames;
+  }
+
+  /// Start of the current streak of marks (marks no more than max_gap apart) of the voxel of
+  /// p [s], or +infinity if it was never marked.
+  float streak_start(const Eigen::Vector3f& p) const {
+    const Cell* v = voxels_.find(key_of(p));
+    return v == nullptr ? std::numeric_limits<float>::infinity() : v->first;
+  }
+  /// Marks further apart than this start a new streak [s].
+  void set_max_gap(float gap) { max_gap_ = gap; }
+
+  /// How many of the most recent frames, up to and including the current one, marked the
+  /// voxel of p without a gap (0 if not marked in the current frame).
+  int consecutive(const Eigen::Vector3f& p) const {
+    const Cell* v = voxels_.find(key_of(p));
+    if (v == nullptr) return 0;
+    std::uint32_t bits = shifted(*v);
+    int n = 0;
+    for (; (bits & 1u) != 0 && n < 32; bits >>= 1) ++n;
+    return n;
+  }
+
+  /// Drop voxels last marked before `since`.
+  void prune(float since) {
+    cached_ = nullptr;
+    stale_.clear();
+    voxels_.for_each([&](const VoxelKey& k, const Cell& v) {
+      if (v.last < since) stale_.push_back(k);
+    });
+    for (const VoxelKey& k : stale_) voxels_.erase(k);
+  }
+
+  /// Move every stored time by -dt (the owner moved its clock epoch forward by dt).
+  void shift_times(float dt) {
+    cached_ = nullptr;
+    stale_.clear();
+    voxels_.for_each([&](const VoxelKey& k, const Cell&) { stale_.push_back(k); });
+    for (const VoxelKey& k : stale_) {
+      Cell* v = voxels_.find(k);
+      v->first -= dt;
+      v->last -= dt;
+    }
+  }
+
+  std::size_t size() const { return voxels_.size(); }
+  bool empty() const { return voxels_.empty(); }
+  void clear() {
+    voxels_.clear();
+    cached_ = nullptr;
+  }
+
+ private:
+  struct Cell {
+    float first;           ///< start of the current streak [s]
+    float last;            ///< last mark [s]
+    std::uint32_t frames;  ///< bit i: marked i frames before `frame`
+    std::uint32_t frame;   ///< frame of the last mark
+    std::uint8_t flag;     ///< the caller's
+  };
+
+  /// The frame bits of v as seen from the current frame.
+  std::uint32_t shifted(const Cell& v) const {
+    const std::uint32_t age = frame_ - v.frame;
+    return age >= 32 ? 0u : v.frames << age;
+  }
+  static int popcount(std::uint32_t x) {
+    int n = 0;
+    for (; x != 0; x &= x - 1) ++n;
+    return n;
+  }
+
+  float inv_ = 5.0f;
+  float max_gap_ = 0.35f;
+  std::uint32_t frame_ = 0;
+  search::VoxelHashMap<Cell> voxels_;
+  std::vector<VoxelKey> stale_;
+  VoxelKey cached_key_;
+  Cell* cached_ = nullptr;
+};
+
+}  // namespace dlivo::dynamic
+// ---- end dlivo/dynamic/recent_voxels.hpp ----
+
+namespace dlivo::dynamic {
+
+struct MoverMemorySettings {
+  bool enabled = true;      ///< false: no memory; a mover that stops reads static at once
+  double duration = 3.0;    ///< a confirmed mover stays dynamic this long after it stops [s]
+  double voxel_size = 0.2;  ///< voxel of the memory [m]
+  /// With a moving sensor a stable reading is overridden only this long after the last
+  /// confirmation (pending points still get `duration`) [s]: the memory cannot tell a stopped
+  /// mover from structure the mover uncovered that the sensor had never seen before (the floor
+  /// under a passer-by's feet, a wall behind them), so the trail it keeps is short.
+  double moving_sensor_duration = 1.0;
+};
+
+class MoverMemory {
+ public:
+  explicit MoverMemory(const MoverMemorySettings& s = {}) { configure(s); }
+  void configure(const MoverMemorySettings& s) {
+    settings_ = s;
+    voxels_.set_voxel_size(s.voxel_size);
+  }
+  const MoverMemorySettings& settings() const { return settings_; }
+
+  /// Record a point of an accepted dynamic cluster at time t. `was_occupied(lo, hi)` is asked
+  /// once per new stay, whether the voxel box [lo, hi] held anything before the mover came:
+  /// such a voxel holds structure too (a floor under the feet) and is never relabelled.
+  template <typename WasOccupied>
+  void remember(const Eigen::Vector3f& p, float t, WasOccupied&& was_occupied) {
+    if (!voxels_.mark(p, t)) return;
+    Eigen::Vector3f lo, hi;
+    voxels_.voxel_box(p, lo, hi);
+    voxels_.set_flag(p, was_occupied(lo, hi) ? 1 : 0);
+  }
+  /// Whether p's memory voxel held structure before the mover came (see remember()).
+  bool shared_with_structure(const Eigen::Vector3f& p) const { return voxels_.flag(p) != 0; }
+  /// `keep` [s]: how far back confirmations must stay queryable (the delayed queue's span).
+  void begin_frame(std::uint32_t frame) { voxels_.begin_frame(frame); }
+  void end_frame(float t_now, float keep = 0.0f) {
+    const float horizon = std::max(static_cast<float>(settings_.duration), keep);
+    if (++frames_ % 10 == 0) voxels_.prune(t_now - horizon);
+  }
+
+  /// Whether p lies where a mover was confirmed within the memory's duration before t_now,
+  /// in a voxel that held no structure before it came.
+  bool holds(const Eigen::Vector3f& p, float t_now) const {
+    return holds_for(p, t_now, settings_.duration);
+  }
+  /// holds() with another duration [s] (at most the memory's own).
+  bool holds_for(const Eigen::Vector3f& p, float t_now, double duration) const {
+    return settings_.enabled && !voxels_.empty() &&
+           voxels_.recent(p, t_now - static_cast<float>(std::min(duration, settings_.duration))) &&
+           !shared_with_structure(p);
+  }
+  /// Whether a mover was confirmed at p at or after `since`, whether or not the memory is
+  /// enabled for relabelling (the delayed queue asks this about its points' own times).
+  bool confirmed_since(const Eigen::Vector3f& p, float since) const {
+    return !voxels_.empty() && voxels_.recent(p, since) && !shared_with_structure(p);
+  }
+  /// When the mover's current stay at p began [s] (+infinity if none).
+  float arrival(const Eigen::Vector3f& p) const { return voxels_.streak_start(p); }
+  /// The memory voxel of p: every answer above is the same for points of one voxel.
+  VoxelKey key_of(const Eigen::Vector3f& p) const { return voxels_.key_of(p); }
+  bool empty() const { return voxels_.empty(); }
+  void shift_times(float dt) { voxels_.shift_times(dt); }
+  void clear() { voxels_.clear(); }
+
+ private:
+  MoverMemorySettings settings_;
+  RecentVoxels voxels_;
+  unsigned frames_ = 0;
+};
+
+}  // namespace dlivo::dynamic
+// ---- end dlivo/dynamic/mover_memory.hpp ----
 // ---- begin dlivo/dynamic/st_normal.hpp ----
 // The spatio-temporal (S-T) normal of a neighbourhood and its reading: stable, unstable, or
 // not trustworthy (degenerate or seen edge-on).
@@ -3722,6 +3828,7 @@ struct DetectorSettings {
   NeighbourhoodRules neighbourhood;
   StNormalSettings st_normal;
   DelayedQueueSettings queue;
+  GroundRuleSettings ground;  ///< undecided points on the ground are static at their last retry
   ConsistencySettings consistency;
   MoverMemorySettings memory;
 };
@@ -4017,6 +4124,7 @@ struct FrameStats {
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
   std::size_t short_skipped = 0;  ///< queued points still short, not searched again
+  std::size_t ground_static = 0;  ///< queued entries made static by the ground rule
   ConsistencyStats consistency;
   double map_ms = 0;    ///< short-term map update (and correct_current)
   double queue_ms = 0;  ///< delayed re-evaluation
@@ -4040,6 +4148,7 @@ class DynamicDetector {
   /// Replace the settings; clears every state (map, queue, memory).
   void configure(const Settings& s) {
     classifier_.configure(s);  // validates the S-T settings
+    validate(s.ground);
     settings_ = s;
     map_.clear();
     map_.configure(s.short_term);
@@ -4269,13 +4378,23 @@ class DynamicDetector {
     if (settings_.skip_short_retries && e.short_found >= 0 &&
         classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
       ++stats_.short_skipped;
-      return {Decision::kRetry};
+      return last_try ? undecided_at_last_try(e) : QueuedDecision{Decision::kRetry};
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown) return {Decision::kRetry, short_count(ev)};
+    if (ev.state == PointState::kUnknown)
+      return last_try ? undecided_at_last_try(e, short_count(ev))
+                      : QueuedDecision{Decision::kRetry, short_count(ev)};
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
+  }
+
+  /// An entry still undecided at its last retry: static on the ground (ground_rule.hpp),
+  /// else it retries no more and the queue discards it.
+  QueuedDecision undecided_at_last_try(const PendingEntry& e, int short_found = -1) {
+    if (!on_ground(map_, e.q, e.origin, settings_.ground)) return {Decision::kRetry, short_found};
+    ++stats_.ground_static;
+    return {Decision::kStatic};
   }
 
   // 3. S-T normals: one query per query voxel (coarse-to-fine), states per query cell.

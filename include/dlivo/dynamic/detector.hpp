@@ -27,6 +27,7 @@
 #include <dlivo/dynamic/consistency.hpp>
 #include <dlivo/dynamic/delayed_queue.hpp>
 #include <dlivo/dynamic/detector_traits.hpp>
+#include <dlivo/dynamic/ground_rule.hpp>
 #include <dlivo/dynamic/labels.hpp>
 #include <dlivo/dynamic/mover_memory.hpp>
 #include <dlivo/dynamic/recent_voxels.hpp>
@@ -48,6 +49,7 @@ struct FrameStats {
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
   std::size_t short_skipped = 0;  ///< queued points still short, not searched again
+  std::size_t ground_static = 0;  ///< queued entries made static by the ground rule
   ConsistencyStats consistency;
   double map_ms = 0;    ///< short-term map update (and correct_current)
   double queue_ms = 0;  ///< delayed re-evaluation
@@ -71,6 +73,7 @@ class DynamicDetector {
   /// Replace the settings; clears every state (map, queue, memory).
   void configure(const Settings& s) {
     classifier_.configure(s);  // validates the S-T settings
+    validate(s.ground);
     settings_ = s;
     map_.clear();
     map_.configure(s.short_term);
@@ -300,13 +303,23 @@ class DynamicDetector {
     if (settings_.skip_short_retries && e.short_found >= 0 &&
         classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
       ++stats_.short_skipped;
-      return {Decision::kRetry};
+      return last_try ? undecided_at_last_try(e) : QueuedDecision{Decision::kRetry};
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown) return {Decision::kRetry, short_count(ev)};
+    if (ev.state == PointState::kUnknown)
+      return last_try ? undecided_at_last_try(e, short_count(ev))
+                      : QueuedDecision{Decision::kRetry, short_count(ev)};
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
+  }
+
+  /// An entry still undecided at its last retry: static on the ground (ground_rule.hpp),
+  /// else it retries no more and the queue discards it.
+  QueuedDecision undecided_at_last_try(const PendingEntry& e, int short_found = -1) {
+    if (!on_ground(map_, e.q, e.origin, settings_.ground)) return {Decision::kRetry, short_found};
+    ++stats_.ground_static;
+    return {Decision::kStatic};
   }
 
   // 3. S-T normals: one query per query voxel (coarse-to-fine), states per query cell.

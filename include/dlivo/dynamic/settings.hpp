@@ -4,6 +4,7 @@
 
 #include <dlivo/dynamic/consistency.hpp>
 #include <dlivo/dynamic/delayed_queue.hpp>
+#include <dlivo/dynamic/ground_rule.hpp>
 #include <dlivo/dynamic/mover_memory.hpp>
 #include <dlivo/dynamic/short_term_map.hpp>
 #include <dlivo/dynamic/st_normal.hpp>
@@ -61,6 +62,7 @@ struct DetectorSettings {
   NeighbourhoodRules neighbourhood;
   StNormalSettings st_normal;
   DelayedQueueSettings queue;
+  GroundRuleSettings ground;  ///< undecided points on the ground are static at their last retry
   ConsistencySettings consistency;
   MoverMemorySettings memory;
 };

@@ -176,6 +176,22 @@ class ShortTermMap {
                         });
   }
 
+  /// Call f(const TimedPoint&) for the points of every voxel that overlaps the box [lo, hi]
+  /// (the caller tests the box itself), until f returns true; whether it did.
+  template <typename F>
+  bool any_point_near_box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, F&& f) const {
+    const float inv = grid_.inv_voxel_size();
+    return any_voxel_in(search::voxel_of(lo.x(), lo.y(), lo.z(), inv),
+                        search::voxel_of(hi.x(), hi.y(), hi.z(), inv),
+                        [&](const VoxelKey&, const search::TimedVoxelGrid::VoxelRecord& v) {
+                          const search::TimedPoint* b = grid_.block(v);
+                          const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
+                          for (std::uint32_t i = 0; i < v.size; ++i)
+                            if (f(b[(v.head + i) & mask])) return true;
+                          return false;
+                        });
+  }
+
   /// The points within `radius` of p taken at or after `t` (local clock), counted up to
   /// `limit`. Every voxel keeps its points in insertion order, so the newest scans are the
   /// tail of each voxel's ring: the walk stops at the first older point, and touches only

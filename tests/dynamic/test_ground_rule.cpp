@@ -1,0 +1,159 @@
+// The ground rule: the lowest, two-way flat surface of its column, well below the sensor, is
+// ground; a point with returns under it, a scan line across a vertical face, a surface close
+// below the sensor and a disabled rule are not. In the detector it turns a sparse far floor
+// spot, which the delayed queue would discard, static at its last retry.
+#include <doctest/doctest.h>
+#include <dlivo/dynamic/detector.hpp>
+#include <dlivo/dynamic/ground_rule.hpp>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <random>
+#include <vector>
+
+using dlivo::dynamic::DetectorSettings;
+using dlivo::dynamic::DynamicDetector;
+using dlivo::dynamic::Fate;
+using dlivo::dynamic::GroundRuleSettings;
+using dlivo::dynamic::Label;
+using dlivo::dynamic::on_ground;
+using dlivo::dynamic::ShortTermMap;
+
+namespace {
+const Eigen::Vector3f kSensor(0.0f, 0.0f, 1.8f);  // a car-mounted sensor, road at z = 0
+
+/// A one-second window of 10 sweeps, each holding the points `at(k)` returns.
+template <typename At>
+ShortTermMap window(At&& at) {
+  ShortTermMap map;
+  for (int k = 0; k < 10; ++k) {
+    const std::vector<Eigen::Vector3f> pts = at(k);
+    const double end = 0.1 * (k + 1);
+    const std::vector<double> times(pts.size(), end);
+    map.insert_scan(pts.data(), times.data(), nullptr, pts.size(), kSensor.cast<double>(), end);
+  }
+  return map;
+}
+
+/// Sparse returns on the road around (x, y): `per_sweep` random spots within 1 m per sweep.
+std::vector<Eigen::Vector3f> road_returns(float x, float y, int per_sweep, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < per_sweep; ++i) pts.emplace_back(x + u(rng), y + u(rng), noise(rng));
+  return pts;
+}
+}  // namespace
+
+TEST_CASE("the ground rule: the lowest flat surface of its column, well below the sensor") {
+  std::mt19937 rng(7);
+  const Eigen::Vector3f spot(20.0f, 0.0f, 0.0f);
+  GroundRuleSettings s;
+
+  SUBCASE("sparse road: one return per sweep within a metre is enough") {
+    const ShortTermMap map = window([&](int) { return road_returns(20.0f, 0.0f, 1, rng); });
+    CHECK(on_ground(map, spot, kSensor, s));
+    GroundRuleSettings off = s;
+    off.enabled = false;
+    CHECK_FALSE(on_ground(map, spot, kSensor, off));
+    GroundRuleSettings more = s;
+    more.min_support = 20;  // only 10 returns in the column
+    CHECK_FALSE(on_ground(map, spot, kSensor, more));
+  }
+  SUBCASE("a point with returns under it stands on something") {
+    // A pedestrian's hip at 0.9 m over the road: its column holds the road below it.
+    const ShortTermMap map = window([&](int) {
+      std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 2, rng);
+      for (const float dy : {-0.5f, 0.0f, 0.5f}) pts.emplace_back(20.0f, dy, 0.9f);
+      return pts;
+    });
+    CHECK_FALSE(on_ground(map, Eigen::Vector3f(20.0f, 0.0f, 0.9f), kSensor, s));
+    CHECK(on_ground(map, spot, kSensor, s));  // the road itself still is ground
+  }
+  SUBCASE("a lower surface out to the wider radius, below the grade cone") {
+    // The spot's own metre is flat, a return 2 m away lies 0.4 m lower: the spot is a
+    // raised surface (a kerb far wider than this would need a grade of 0.15).
+    const ShortTermMap map = window([&](int k) {
+      std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 1, rng);
+      if (k == 4) pts.emplace_back(22.0f, 0.0f, -0.4f);
+      return pts;
+    });
+    CHECK_FALSE(on_ground(map, spot, kSensor, s));
+    GroundRuleSettings narrow = s;
+    narrow.below_radius = 1.0;  // the lower return is outside the column now
+    CHECK(on_ground(map, spot, kSensor, narrow));
+  }
+  SUBCASE("a road on a 5 % slope is ground") {
+    const ShortTermMap map = window([&](int) {
+      std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 2, rng);
+      for (Eigen::Vector3f& p : pts) p.z() += 0.05f * (p.x() - 20.0f);
+      // and the slope goes on, lower, 2 m downhill
+      pts.emplace_back(18.0f, 0.0f, -0.1f);
+      return pts;
+    });
+    CHECK(on_ground(map, spot, kSensor, s));
+  }
+  SUBCASE("one scan line across a vertical face is no ground, however long") {
+    // A line of returns along y at the point's height (a car's side, a wall's foot).
+    const ShortTermMap map = window([&](int k) {
+      std::vector<Eigen::Vector3f> pts;
+      for (int i = -8; i <= 8; ++i)
+        pts.emplace_back(20.0f + 0.002f * static_cast<float>(k), 0.1f * static_cast<float>(i),
+                         0.0f);
+      return pts;
+    });
+    CHECK_FALSE(on_ground(map, spot, kSensor, s));
+  }
+  SUBCASE("a flat top close below the sensor is no ground") {
+    // A car's hood, 0.8 m below a car-mounted sensor, with nothing visible under it.
+    const ShortTermMap map = window([&](int) {
+      std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 2, rng);
+      for (Eigen::Vector3f& p : pts) p.z() = 1.0f;
+      return pts;
+    });
+    CHECK_FALSE(on_ground(map, Eigen::Vector3f(20.0f, 0.0f, 1.0f), kSensor, s));
+    GroundRuleSettings low = s;
+    low.min_below_sensor = 0.5;
+    CHECK(on_ground(map, Eigen::Vector3f(20.0f, 0.0f, 1.0f), kSensor, low));
+  }
+  SUBCASE("settings are validated") {
+    GroundRuleSettings bad = s;
+    bad.radius = 0.0;
+    CHECK_THROWS(dlivo::dynamic::validate(bad));
+    DetectorSettings d;
+    d.ground.band = -0.1;
+    CHECK_THROWS(DynamicDetector<>{d});
+  }
+}
+
+TEST_CASE("the detector keeps a sparse road spot at its last retry instead of discarding it") {
+  // A sensor 1.8 m over the road; the road 20 m ahead gets two returns per sweep within a
+  // metre of the spot: never K = 20 neighbours, nor five within the near threshold.
+  auto fate_of_spot = [](bool ground_rule) {
+    DetectorSettings s;
+    s.ground.enabled = ground_rule;
+    DynamicDetector<> det(s);
+    std::mt19937 rng(11);
+    std::vector<Label> labels;
+    Fate fate = Fate::kDynamic;
+    for (int k = 0; k < 10; ++k) {
+      std::vector<Eigen::Vector3f> points{Eigen::Vector3f(20.0f, 0.0f, 0.0f)};
+      if (k > 0) points = road_returns(20.0f, 0.0f, 2, rng);
+      const std::vector<double> times(points.size(), 0.1 * (k + 1));
+      dlivo::dynamic::ScanView view;
+      view.scan_id = static_cast<std::uint64_t>(k);
+      view.points = points.data();
+      view.times = times.data();
+      view.size = points.size();
+      view.origin = kSensor.cast<double>();
+      view.end_time = times[0];
+      det.classify(view, labels);
+      if (k == 0) CHECK(labels == std::vector<Label>{Label::kPending});
+      for (const auto& r : det.released())
+        if (r.scan_id == 0) fate = r.fate;
+    }
+    return fate;
+  };
+  CHECK(fate_of_spot(true) == Fate::kStatic);
+  CHECK(fate_of_spot(false) == Fate::kDiscarded);
+}
