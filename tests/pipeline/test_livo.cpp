@@ -128,10 +128,11 @@ TEST_CASE("the coloured map takes almost no colour from movers") {
                                << " from a mover (" << 100 * share << " %), ATE " << r.ate * 100
                                << " cm");
   REQUIRE(r.colored > 10000);
-  // The target is 1 %; measured 0.63 % (91,292 points coloured). It was 3.7 % (133,599
-  // points) while the colouring used the VIO's mask, which marks only the pixel of each
-  // dynamic point: the mover's outline in the image lies up to a walking step of a sweep away
-  // from its points (see CameraBranchSettings::color_mask_margin).
+  // The target is 1 %; measured 0.21 % (64,918 points coloured; 0.63 % of 91,292
+  // with the earlier 0.1 m margin). It was 3.7 % (133,599 points) while the colouring used the
+  // VIO's mask, which marks only the pixel of each dynamic point: the mover's outline in the
+  // image lies up to a walking step of a sweep away from its points (see
+  // CameraBranchSettings::color_mask_margin).
   CHECK(share < 0.01);
   CHECK(r.ate < 0.05);
 }

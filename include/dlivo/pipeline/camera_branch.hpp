@@ -33,8 +33,11 @@ struct CameraBranchSettings {
   double color_mask_radius = 8.0;
   /// ... or within this distance beside a dynamic point, at the point's depth [m]: a mover's
   /// points are taken 0.05-0.1 s before the image (the camera's sector of a 10 Hz sweep), in
-  /// which a walking pedestrian moves about 0.1 m.
-  double color_mask_margin = 0.1;
+  /// which a walking pedestrian moves about 0.1-0.15 m, and a limb between two beams shows in
+  /// the image but in no return. On the 20 s OS1-32 crowd walk, 0.1 -> 0.2 m took the share of
+  /// coloured points that got a mover's colour from 1.06 to 0.43 % (dense crowd: 3.8 -> 2.0
+  /// %) for 3 % fewer coloured points on the office walk without crowd (23 % with the crowd).
+  double color_mask_margin = 0.2;
   double color_border = 2.0;         ///< pixels this close to the image edge give no colour [px]
   double color_max_distance = 15.0;  ///< farther points keep the gray (few pixels) [m]
   /// Occlusion of a point to colour by a nearer static surface: absolute + relative * depth.
