@@ -71,8 +71,8 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
     CHECK(on_ground(map, spot, kSensor, s));  // the road itself still is ground
   }
   SUBCASE("a lower surface out to the wider radius, below the grade cone") {
-    // The spot's own metre is flat, a return 2 m away lies 0.4 m lower: the spot is a
-    // raised surface (a kerb far wider than this would need a grade of 0.15).
+    // The spot's own metre is flat, a return 2 m away lies 0.4 m lower, below the cone
+    // (0.1 m band + 0.1 m/m grade x 2 m = 0.3 m): the spot is a raised surface.
     const ShortTermMap map = window([&](int k) {
       std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 1, rng);
       if (k == 4) pts.emplace_back(22.0f, 0.0f, -0.4f);
