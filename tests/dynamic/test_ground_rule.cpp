@@ -11,6 +11,8 @@
 #include <random>
 #include <vector>
 
+#include "sweep_window.hpp"
+
 using dlivo::dynamic::DetectorSettings;
 using dlivo::dynamic::DynamicDetector;
 using dlivo::dynamic::Fate;
@@ -22,17 +24,9 @@ using dlivo::dynamic::ShortTermMap;
 namespace {
 const Eigen::Vector3f kSensor(0.0f, 0.0f, 1.8f);  // a car-mounted sensor, road at z = 0
 
-/// A one-second window of 10 sweeps, each holding the points `at(k)` returns.
 template <typename At>
-ShortTermMap window(At&& at) {
-  ShortTermMap map;
-  for (int k = 0; k < 10; ++k) {
-    const std::vector<Eigen::Vector3f> pts = at(k);
-    const double end = 0.1 * (k + 1);
-    const std::vector<double> times(pts.size(), end);
-    map.insert_scan(pts.data(), times.data(), nullptr, pts.size(), kSensor.cast<double>(), end);
-  }
-  return map;
+ShortTermMap window_of(At&& at) {
+  return dlivo_test::sweep_window(at, kSensor.cast<double>());
 }
 
 /// Sparse returns on the road around (x, y): `per_sweep` random spots within 1 m per sweep.
@@ -51,7 +45,7 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
   GroundRuleSettings s;
 
   SUBCASE("sparse road: one return per sweep within a metre is enough") {
-    const ShortTermMap map = window([&](int) { return road_returns(20.0f, 0.0f, 1, rng); });
+    const ShortTermMap map = window_of([&](int) { return road_returns(20.0f, 0.0f, 1, rng); });
     CHECK(on_ground(map, spot, kSensor, s));
     GroundRuleSettings off = s;
     off.enabled = false;
@@ -62,7 +56,7 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
   }
   SUBCASE("a point with returns under it stands on something") {
     // A pedestrian's hip at 0.9 m over the road: its column holds the road below it.
-    const ShortTermMap map = window([&](int) {
+    const ShortTermMap map = window_of([&](int) {
       std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 2, rng);
       for (const float dy : {-0.5f, 0.0f, 0.5f}) pts.emplace_back(20.0f, dy, 0.9f);
       return pts;
@@ -73,7 +67,7 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
   SUBCASE("a lower surface out to the wider radius, below the grade cone") {
     // The spot's own metre is flat, a return 2 m away lies 0.4 m lower, below the cone
     // (0.1 m band + 0.1 m/m grade x 2 m = 0.3 m): the spot is a raised surface.
-    const ShortTermMap map = window([&](int k) {
+    const ShortTermMap map = window_of([&](int k) {
       std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 1, rng);
       if (k == 4) pts.emplace_back(22.0f, 0.0f, -0.4f);
       return pts;
@@ -84,7 +78,7 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
     CHECK(on_ground(map, spot, kSensor, narrow));
   }
   SUBCASE("a road on a 5 % slope is ground") {
-    const ShortTermMap map = window([&](int) {
+    const ShortTermMap map = window_of([&](int) {
       std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 2, rng);
       for (Eigen::Vector3f& p : pts) p.z() += 0.05f * (p.x() - 20.0f);
       // and the slope goes on, lower, 2 m downhill
@@ -95,7 +89,7 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
   }
   SUBCASE("one scan line across a vertical face is no ground, however long") {
     // A line of returns along y at the point's height (a car's side, a wall's foot).
-    const ShortTermMap map = window([&](int k) {
+    const ShortTermMap map = window_of([&](int k) {
       std::vector<Eigen::Vector3f> pts;
       for (int i = -8; i <= 8; ++i)
         pts.emplace_back(20.0f + 0.002f * static_cast<float>(k), 0.1f * static_cast<float>(i),
@@ -106,7 +100,7 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
   }
   SUBCASE("a flat top close below the sensor is no ground") {
     // A car's hood, 0.8 m below a car-mounted sensor, with nothing visible under it.
-    const ShortTermMap map = window([&](int) {
+    const ShortTermMap map = window_of([&](int) {
       std::vector<Eigen::Vector3f> pts = road_returns(20.0f, 0.0f, 2, rng);
       for (Eigen::Vector3f& p : pts) p.z() = 1.0f;
       return pts;

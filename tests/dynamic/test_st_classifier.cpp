@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "scene_fixture.hpp"
+#include "sweep_window.hpp"
 
 using dlivo::dynamic::DetectorSettings;
 using dlivo::dynamic::DynamicDetector;
@@ -144,22 +145,6 @@ TEST_CASE("a window of too few sweeps for K capped neighbours is unknown without
   }
 }
 
-namespace {
-/// A fixed sensor at the origin whose 10 sweeps each hold the points `at(sweep)` returns,
-/// stamped at the sweep's end.
-template <typename At>
-ShortTermMap sparse_window(At&& at) {
-  ShortTermMap map;
-  for (int k = 0; k < 10; ++k) {
-    const std::vector<Eigen::Vector3f> pts = at(k);
-    const double end = 0.1 * (k + 1);
-    const std::vector<double> times(pts.size(), end);
-    map.insert_scan(pts.data(), times.data(), nullptr, pts.size(), Eigen::Vector3d::Zero(), end);
-  }
-  return map;
-}
-}  // namespace
-
 TEST_CASE(
     "at the last retry a sparse neighbourhood at rest reads stable, a sparse mover does not") {
   std::mt19937 rng(3);
@@ -174,8 +159,8 @@ TEST_CASE(
   };
 
   SUBCASE("a spot at rest, one return per sweep: 10 neighbours in 10 bins") {
-    const ShortTermMap map =
-        sparse_window([&](int) { return std::vector<Eigen::Vector3f>{spot + jitter()}; });
+    const ShortTermMap map = dlivo_test::sweep_window(
+        [&](int) { return std::vector<Eigen::Vector3f>{spot + jitter()}; });
     const auto before = read(map, false);
     CHECK(before.state == PointState::kUnknown);
     CHECK(before.reason == Reason::kTooFewNeighbours);
@@ -192,7 +177,7 @@ TEST_CASE(
   SUBCASE("only neighbours within the near threshold count, at any range") {
     // Four returns on the spot, five 0.45 m away: beyond the near threshold (0.35 m), within
     // the threshold at 20 m (0.6 m), which the regular rules use.
-    const ShortTermMap map = sparse_window([&](int k) {
+    const ShortTermMap map = dlivo_test::sweep_window([&](int k) {
       std::vector<Eigen::Vector3f> pts;
       if (k >= 6) pts.push_back(spot + jitter());
       if (k % 2 == 1) pts.push_back(spot + Eigen::Vector3f(0, 0.45f, 0) + jitter());
@@ -203,7 +188,7 @@ TEST_CASE(
     CHECK(last.state == PointState::kUnknown);
   }
   SUBCASE("a surface moving towards the sensor at 1 m/s: a few returns along its path") {
-    const ShortTermMap map = sparse_window([&](int k) {
+    const ShortTermMap map = dlivo_test::sweep_window([&](int k) {
       return std::vector<Eigen::Vector3f>{spot + Eigen::Vector3f(0.1f * (9 - k), 0, 0) + jitter()};
     });
     const auto last = read(map, true);
@@ -211,13 +196,13 @@ TEST_CASE(
     CHECK(last.state == PointState::kUnknown);
   }
   SUBCASE("fewer than 5 neighbours, or all of one sweep, stay unknown") {
-    const ShortTermMap few = sparse_window([&](int k) {
+    const ShortTermMap few = dlivo_test::sweep_window([&](int k) {
       return k < 6 ? std::vector<Eigen::Vector3f>{} : std::vector<Eigen::Vector3f>{spot + jitter()};
     });
     CHECK(read(few, true).neighbours == 4);
     CHECK(read(few, true).state == PointState::kUnknown);
     // Every sweep holds something (elsewhere), so the window spans its bins and is searched.
-    const ShortTermMap one_sweep = sparse_window([&](int k) {
+    const ShortTermMap one_sweep = dlivo_test::sweep_window([&](int k) {
       std::vector<Eigen::Vector3f> pts{spot + Eigen::Vector3f(0, 5, 0)};
       if (k == 9)
         for (int i = 0; i < 8; ++i) pts.push_back(spot + Eigen::Vector3f(0, 0.05f * i, 0));
