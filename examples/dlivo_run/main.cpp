@@ -291,7 +291,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-ground-rule", o.no_ground_rule,
                "a queued point still undecided at its last retry is discarded even when it lies on "
                "the ground (by default the lowest, flat surface of its column, well below the "
-               "sensor, is static)");
+               "sensor, is static at its next retry once the short-term map holds half a second)");
   app.add_flag("--no-visibility", o.no_visibility,
                "map points do not wait for later scans to confirm them (none is dropped when "
                "seen through, and no dynamic point is relabelled static when seen again)");

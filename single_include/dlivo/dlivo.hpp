@@ -2640,6 +2640,14 @@ namespace dlivo::dynamic {
 struct GroundRuleSettings {
   /// false: the paper's rule, a point undecided at its last retry is discarded.
   bool enabled = true;
+  /// Once the short-term map holds this much history, the rule decides an undecided point at
+  /// every retry, not only at its last one; negative: at the last retry only [s]. A road point
+  /// released at once is coloured from an image taken while it was seen, not from one taken
+  /// half a second later, through the car that has driven over it since, and it holds the
+  /// vehicle's height from the next scan on. Before that much history, a column's view is
+  /// one or two sweeps (what lies under a point is not seen yet) and the first scans' attitude
+  /// is still settling, so a whole floor would enter the LIO map tilted.
+  double every_retry_after = 0.5;
   double radius = 1.0;  ///< horizontal radius of the column around the point [m]
   double band = 0.1;    ///< points within this height of the point lie on its surface [m]
   /// The column reaches this far below the band: a point with any return there is on
@@ -3828,7 +3836,7 @@ struct DetectorSettings {
   NeighbourhoodRules neighbourhood;
   StNormalSettings st_normal;
   DelayedQueueSettings queue;
-  GroundRuleSettings ground;  ///< undecided points on the ground are static at their last retry
+  GroundRuleSettings ground;  ///< undecided points on the ground are static
   ConsistencySettings consistency;
   MoverMemorySettings memory;
 };
@@ -4378,21 +4386,22 @@ class DynamicDetector {
     if (settings_.skip_short_retries && e.short_found >= 0 &&
         classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
       ++stats_.short_skipped;
-      return last_try ? undecided_at_last_try(e) : QueuedDecision{Decision::kRetry};
+      return undecided(e, last_try);
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown)
-      return last_try ? undecided_at_last_try(e, short_count(ev))
-                      : QueuedDecision{Decision::kRetry, short_count(ev)};
+    if (ev.state == PointState::kUnknown) return undecided(e, last_try, short_count(ev));
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
   }
 
-  /// An entry still undecided at its last retry: static on the ground (ground_rule.hpp),
-  /// else it retries no more and the queue discards it.
-  QueuedDecision undecided_at_last_try(const PendingEntry& e, int short_found = -1) {
-    if (!on_ground(map_, e.q, e.origin, settings_.ground)) return {Decision::kRetry, short_found};
+  /// An entry still undecided at this retry: static on the ground (ground_rule.hpp) when the
+  /// rule judges it now, else it retries (after its last retry the queue discards it).
+  QueuedDecision undecided(const PendingEntry& e, bool last_try, int short_found = -1) {
+    const double after = settings_.ground.every_retry_after;
+    const bool judged_now = last_try || (after >= 0.0 && map_.history() >= after);
+    if (!judged_now || !on_ground(map_, e.q, e.origin, settings_.ground))
+      return {Decision::kRetry, short_found};
     ++stats_.ground_static;
     return {Decision::kStatic};
   }

@@ -1,7 +1,8 @@
 // The ground rule: the lowest, two-way flat surface of its column, well below the sensor, is
 // ground; a point with returns under it, a scan line across a vertical face, a surface close
 // below the sensor and a disabled rule are not. In the detector it turns a sparse far floor
-// spot, which the delayed queue would discard, static at its last retry.
+// spot, which the delayed queue would discard, static: at its first retry once the window
+// holds half a second, at its last retry before.
 #include <doctest/doctest.h>
 #include <dlivo/dynamic/detector.hpp>
 #include <dlivo/dynamic/ground_rule.hpp>
@@ -120,34 +121,69 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
   }
 }
 
+namespace {
+/// The fate of a lone road spot 20 m ahead of a sensor 1.8 m over the road, seen in scan
+/// `spot_scan` only, and the scan during whose classify() it was decided. Every other scan
+/// returns two points within a metre of the spot: never K = 20 neighbours, nor five within
+/// the near threshold, so the spot stays undecided.
+struct SpotFate {
+  Fate fate = Fate::kDynamic;
+  int decided_at = -1;
+};
+SpotFate fate_of_spot(const DetectorSettings& s, int spot_scan) {
+  DynamicDetector<> det(s);
+  std::mt19937 rng(11);
+  std::vector<Label> labels;
+  SpotFate out;
+  for (int k = 0; k < spot_scan + 10; ++k) {
+    std::vector<Eigen::Vector3f> points{Eigen::Vector3f(20.0f, 0.0f, 0.0f)};
+    if (k != spot_scan) points = road_returns(20.0f, 0.0f, 2, rng);
+    const std::vector<double> times(points.size(), 0.1 * (k + 1));
+    dlivo::dynamic::ScanView view;
+    view.scan_id = static_cast<std::uint64_t>(k);
+    view.points = points.data();
+    view.times = times.data();
+    view.size = points.size();
+    view.origin = kSensor.cast<double>();
+    view.end_time = times[0];
+    det.classify(view, labels);
+    if (k == spot_scan) CHECK(labels == std::vector<Label>{Label::kPending});
+    for (const auto& r : det.released())
+      if (r.scan_id == static_cast<std::uint64_t>(spot_scan)) out = {r.fate, k};
+  }
+  return out;
+}
+}  // namespace
+
 TEST_CASE("the detector keeps a sparse road spot at its last retry instead of discarding it") {
-  // A sensor 1.8 m over the road; the road 20 m ahead gets two returns per sweep within a
-  // metre of the spot: never K = 20 neighbours, nor five within the near threshold.
-  auto fate_of_spot = [](bool ground_rule) {
-    DetectorSettings s;
-    s.ground.enabled = ground_rule;
-    DynamicDetector<> det(s);
-    std::mt19937 rng(11);
-    std::vector<Label> labels;
-    Fate fate = Fate::kDynamic;
-    for (int k = 0; k < 10; ++k) {
-      std::vector<Eigen::Vector3f> points{Eigen::Vector3f(20.0f, 0.0f, 0.0f)};
-      if (k > 0) points = road_returns(20.0f, 0.0f, 2, rng);
-      const std::vector<double> times(points.size(), 0.1 * (k + 1));
-      dlivo::dynamic::ScanView view;
-      view.scan_id = static_cast<std::uint64_t>(k);
-      view.points = points.data();
-      view.times = times.data();
-      view.size = points.size();
-      view.origin = kSensor.cast<double>();
-      view.end_time = times[0];
-      det.classify(view, labels);
-      if (k == 0) CHECK(labels == std::vector<Label>{Label::kPending});
-      for (const auto& r : det.released())
-        if (r.scan_id == 0) fate = r.fate;
-    }
-    return fate;
-  };
-  CHECK(fate_of_spot(true) == Fate::kStatic);
-  CHECK(fate_of_spot(false) == Fate::kDiscarded);
+  // Seen in the first scan, judged at its last retry only (scan 6: max_retries = 6).
+  DetectorSettings s;
+  REQUIRE(s.queue.max_retries == 6);
+  s.ground.every_retry_after = -1.0;
+  const SpotFate with_rule = fate_of_spot(s, 0);
+  CHECK(with_rule.fate == Fate::kStatic);
+  CHECK(with_rule.decided_at == 6);
+  s.ground.enabled = false;
+  const SpotFate without = fate_of_spot(s, 0);
+  CHECK(without.fate == Fate::kDiscarded);
+  CHECK(without.decided_at == 6);
+}
+
+TEST_CASE("with half a second of history, the ground rule decides at the spot's first retry") {
+  DetectorSettings s;
+  REQUIRE(s.ground.every_retry_after == doctest::Approx(0.5));
+  // Seen in scan 7: the window then spans 0.7 s, so its first retry (scan 8) decides it.
+  const SpotFate early = fate_of_spot(s, 7);
+  CHECK(early.fate == Fate::kStatic);
+  CHECK(early.decided_at == 8);
+  // Seen in scan 3: its retry in scan 4 sees 0.4 s of history (scan ends 0.1 ... 0.5 s) and
+  // waits; scan 5 brings 0.5 s and decides.
+  const SpotFate later = fate_of_spot(s, 3);
+  CHECK(later.fate == Fate::kStatic);
+  CHECK(later.decided_at == 5);
+  // A negative every_retry_after: the last retry only (scan 7 + 6).
+  s.ground.every_retry_after = -1.0;
+  const SpotFate last = fate_of_spot(s, 7);
+  CHECK(last.fate == Fate::kStatic);
+  CHECK(last.decided_at == 13);
 }

@@ -303,21 +303,22 @@ class DynamicDetector {
     if (settings_.skip_short_retries && e.short_found >= 0 &&
         classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
       ++stats_.short_skipped;
-      return last_try ? undecided_at_last_try(e) : QueuedDecision{Decision::kRetry};
+      return undecided(e, last_try);
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown)
-      return last_try ? undecided_at_last_try(e, short_count(ev))
-                      : QueuedDecision{Decision::kRetry, short_count(ev)};
+    if (ev.state == PointState::kUnknown) return undecided(e, last_try, short_count(ev));
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
   }
 
-  /// An entry still undecided at its last retry: static on the ground (ground_rule.hpp),
-  /// else it retries no more and the queue discards it.
-  QueuedDecision undecided_at_last_try(const PendingEntry& e, int short_found = -1) {
-    if (!on_ground(map_, e.q, e.origin, settings_.ground)) return {Decision::kRetry, short_found};
+  /// An entry still undecided at this retry: static on the ground (ground_rule.hpp) when the
+  /// rule judges it now, else it retries (after its last retry the queue discards it).
+  QueuedDecision undecided(const PendingEntry& e, bool last_try, int short_found = -1) {
+    const double after = settings_.ground.every_retry_after;
+    const bool judged_now = last_try || (after >= 0.0 && map_.history() >= after);
+    if (!judged_now || !on_ground(map_, e.q, e.origin, settings_.ground))
+      return {Decision::kRetry, short_found};
     ++stats_.ground_static;
     return {Decision::kStatic};
   }

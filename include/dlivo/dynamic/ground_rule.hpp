@@ -25,6 +25,14 @@ namespace dlivo::dynamic {
 struct GroundRuleSettings {
   /// false: the paper's rule, a point undecided at its last retry is discarded.
   bool enabled = true;
+  /// Once the short-term map holds this much history, the rule decides an undecided point at
+  /// every retry, not only at its last one; negative: at the last retry only [s]. A road point
+  /// released at once is coloured from an image taken while it was seen, not from one taken
+  /// half a second later, through the car that has driven over it since, and it holds the
+  /// vehicle's height from the next scan on. Before that much history, a column's view is
+  /// one or two sweeps (what lies under a point is not seen yet) and the first scans' attitude
+  /// is still settling, so a whole floor would enter the LIO map tilted.
+  double every_retry_after = 0.5;
   double radius = 1.0;  ///< horizontal radius of the column around the point [m]
   double band = 0.1;    ///< points within this height of the point lie on its surface [m]
   /// The column reaches this far below the band: a point with any return there is on

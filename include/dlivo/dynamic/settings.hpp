@@ -62,7 +62,7 @@ struct DetectorSettings {
   NeighbourhoodRules neighbourhood;
   StNormalSettings st_normal;
   DelayedQueueSettings queue;
-  GroundRuleSettings ground;  ///< undecided points on the ground are static at their last retry
+  GroundRuleSettings ground;  ///< undecided points on the ground are static
   ConsistencySettings consistency;
   MoverMemorySettings memory;
 };
