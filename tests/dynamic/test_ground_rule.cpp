@@ -8,6 +8,8 @@
 #include <dlivo/dynamic/ground_rule.hpp>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -119,6 +121,78 @@ TEST_CASE("the ground rule: the lowest flat surface of its column, well below th
     d.ground.band = -0.1;
     CHECK_THROWS(DynamicDetector<>{d});
   }
+}
+
+namespace {
+/// The rule read off its definition, over every window point: the reference that on_ground's
+/// two box searches must agree with.
+bool on_ground_brute_force(const std::vector<Eigen::Vector3f>& window, const Eigen::Vector3f& q,
+                           const Eigen::Vector3f& origin, const GroundRuleSettings& s) {
+  if (!s.enabled || q.z() > origin.z() - static_cast<float>(s.min_below_sensor)) return false;
+  const double floor = q.z() - s.band, bottom = floor - s.depth;
+  const double wide = std::max(s.radius, s.below_radius);
+  std::vector<Eigen::Vector2d> surface;
+  for (const Eigen::Vector3f& p : window) {
+    const Eigen::Vector2d d(p.x() - q.x(), p.y() - q.y());
+    const double h = d.norm(), z = p.z();
+    if (h <= wide && z >= bottom && z < floor - s.max_grade * h) return false;  // under it
+    if (h <= s.radius && z >= floor && z <= q.z() + s.band) surface.push_back(d);
+  }
+  if (static_cast<int>(surface.size()) < s.min_support) return false;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& d : surface) mean += d;
+  mean /= static_cast<double>(surface.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& d : surface) cov += (d - mean) * (d - mean).transpose();
+  cov /= static_cast<double>(surface.size());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  return eig.eigenvalues()[0] >= s.min_spread * s.min_spread;
+}
+}  // namespace
+
+TEST_CASE("on_ground equals the brute-force rule on random streets") {
+  // A road with kerbs, parked boxes (cars, benches) and scattered clutter, queried on the
+  // road, on tops and in the air; points and queries off the voxel and metre grids.
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<float> u(-8.0f, 8.0f), unit(0.0f, 1.0f);
+  GroundRuleSettings s;
+  int ground = 0, not_ground = 0;
+  for (int scene = 0; scene < 6; ++scene) {
+    std::vector<Eigen::Vector3f> window;
+    std::vector<std::vector<Eigen::Vector3f>> sweeps(10);
+    struct Box {
+      Eigen::Vector3f lo, hi;
+    };
+    std::vector<Box> boxes;
+    for (int b = 0; b < 6; ++b) {
+      const Eigen::Vector3f c(u(rng), u(rng), 0.0f);
+      const Eigen::Vector3f half(0.3f + 1.5f * unit(rng), 0.3f + 1.0f * unit(rng), 0.0f);
+      boxes.push_back({c - half, c + half + Eigen::Vector3f(0, 0, 0.3f + 1.5f * unit(rng))});
+    }
+    for (int k = 0; k < 10; ++k) {
+      for (int i = 0; i < 400; ++i) {
+        const float x = u(rng), y = u(rng);
+        float z = 0.02f * (unit(rng) - 0.5f) + (y > 6.0f ? 0.15f : 0.0f);  // kerb
+        for (const Box& b : boxes)
+          if (x > b.lo.x() && x < b.hi.x() && y > b.lo.y() && y < b.hi.y()) z = b.hi.z();
+        sweeps[static_cast<std::size_t>(k)].emplace_back(x, y, z);
+      }
+      for (int i = 0; i < 20; ++i)
+        sweeps[static_cast<std::size_t>(k)].emplace_back(u(rng), u(rng), 1.2f * unit(rng));
+    }
+    for (const auto& sw : sweeps) window.insert(window.end(), sw.begin(), sw.end());
+    const ShortTermMap map = window_of([&](int k) { return sweeps[static_cast<std::size_t>(k)]; });
+    for (int i = 0; i < 300; ++i) {
+      const Eigen::Vector3f& on = window[static_cast<std::size_t>(rng() % window.size())];
+      const Eigen::Vector3f q = i % 3 == 2 ? Eigen::Vector3f(u(rng), u(rng), 0.6f * unit(rng)) : on;
+      const bool fast = on_ground(map, q, kSensor, s);
+      CHECK(fast == on_ground_brute_force(window, q, kSensor, s));
+      (fast ? ground : not_ground) += 1;
+    }
+  }
+  // Both answers occur often enough for the comparison to mean something.
+  CHECK(ground > 200);
+  CHECK(not_ground > 200);
 }
 
 namespace {

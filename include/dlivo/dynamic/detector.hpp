@@ -303,20 +303,28 @@ class DynamicDetector {
     if (settings_.skip_short_retries && e.short_found >= 0 &&
         classifier_.stays_short(map_, e.q, e.origin, e.short_found, e.short_since, last_try)) {
       ++stats_.short_skipped;
-      return undecided(e, last_try);
+      return undecided(e, last_try, true);
     }
     const PointEvaluation ev =
         classifier_.evaluate(map_, e.q, t, e.origin, sensor_static_, last_try);
-    if (ev.state == PointState::kUnknown) return undecided(e, last_try, short_count(ev));
+    if (ev.state == PointState::kUnknown) {
+      const int found = short_count(ev);
+      return undecided(e, last_try, found >= 0, found);
+    }
     if (ev.state == PointState::kStable || structure) return {Decision::kStatic};
     return {Decision::kDynamic};
   }
 
-  /// An entry still undecided at this retry: static on the ground (ground_rule.hpp) when the
-  /// rule judges it now, else it retries (after its last retry the queue discards it).
-  QueuedDecision undecided(const PendingEntry& e, bool last_try, int short_found = -1) {
+  /// An entry still undecided at this retry (`short_now`: short of K neighbours): static on the
+  /// ground (ground_rule.hpp) when the rule judges it now, else it retries (after its last
+  /// retry the queue discards it). Before the last retry the rule judges only points short of
+  /// neighbours, the sparse ground it is for: a dense neighbourhood that reads unknown (too
+  /// few bins, one bin too full) may still turn out a mover's, and costs a column search each
+  /// frame if judged.
+  QueuedDecision undecided(const PendingEntry& e, bool last_try, bool short_now,
+                           int short_found = -1) {
     const double after = settings_.ground.every_retry_after;
-    const bool judged_now = last_try || (after >= 0.0 && map_.history() >= after);
+    const bool judged_now = last_try || (short_now && after >= 0.0 && map_.history() >= after);
     if (!judged_now || !on_ground(map_, e.q, e.origin, settings_.ground))
       return {Decision::kRetry, short_found};
     ++stats_.ground_static;

@@ -71,29 +71,45 @@ inline bool on_ground(const ShortTermMap& map, const Eigen::Vector3f& q,
   const auto wide = static_cast<float>(std::max(s.radius, s.below_radius));
   const auto grade = static_cast<float>(s.max_grade);
   const float r2 = r * r, wide2 = wide * wide, floor = q.z() - band;
-  const Eigen::Vector3f lo(q.x() - wide, q.y() - wide, floor - static_cast<float>(s.depth));
-  const Eigen::Vector3f hi(q.x() + wide, q.y() + wide, q.z() + band);
+  const float bottom = floor - static_cast<float>(s.depth);
+  // The column within `radius` first, its surface and anything under it: a point with
+  // something under it, or with too little surface, fails on a box a sixth the size of the
+  // wide one, whose search then never runs.
   int support = 0;
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   Eigen::Matrix2d sum_sq = Eigen::Matrix2d::Zero();
-  const bool below = map.any_point_near_box(lo, hi, [&](const search::TimedPoint& p) {
-    const float dx = p.x - q.x(), dy = p.y - q.y(), d2 = dx * dx + dy * dy;
-    if (d2 > wide2 || p.z < lo.z() || p.z > hi.z()) return false;
-    if (p.z < floor - grade * std::sqrt(d2)) return true;  // a lower surface: q stands on it
-    if (d2 > r2 || p.z < floor) return false;
-    ++support;
-    const Eigen::Vector2d d(dx, dy);
-    sum += d;
-    sum_sq += d * d.transpose();
-    return false;
-  });
-  if (below || support < s.min_support) return false;
+  const bool below_near = map.any_point_near_box(
+      Eigen::Vector3f(q.x() - r, q.y() - r, bottom),
+      Eigen::Vector3f(q.x() + r, q.y() + r, q.z() + band), [&](const search::TimedPoint& p) {
+        const float dx = p.x - q.x(), dy = p.y - q.y();
+        const float d2 = dx * dx + dy * dy;
+        if (d2 > r2 || p.z < bottom || p.z > q.z() + band) return false;
+        if (p.z < floor - grade * std::sqrt(d2)) return true;  // stands on it
+        if (p.z < floor) return false;
+        ++support;
+        const Eigen::Vector2d d(dx, dy);
+        sum += d;
+        sum_sq += d * d.transpose();
+        return false;
+      });
+  if (below_near || support < s.min_support) return false;
   const Eigen::Vector2d mean = sum / support;
   const Eigen::Matrix2d cov = sum_sq / support - mean * mean.transpose();
   // Smallest eigenvalue of the symmetric 2 x 2 spread.
   const double half_trace = 0.5 * cov.trace();
   const double gap = std::sqrt(std::max(0.0, half_trace * half_trace - cov.determinant()));
-  return half_trace - gap >= s.min_spread * s.min_spread;
+  if (half_trace - gap < s.min_spread * s.min_spread) return false;
+  if (wide <= r) return true;
+  // Then the ring out to below_radius, under the cone, which beyond `radius` lies at least
+  // max_grade * radius under the floor.
+  return !map.any_point_near_box(Eigen::Vector3f(q.x() - wide, q.y() - wide, bottom),
+                                 Eigen::Vector3f(q.x() + wide, q.y() + wide, floor - grade * r),
+                                 [&](const search::TimedPoint& p) {
+                                   const float dx = p.x - q.x(), dy = p.y - q.y();
+                                   const float d2 = dx * dx + dy * dy;
+                                   return d2 > r2 && d2 <= wide2 && p.z >= bottom &&
+                                          p.z < floor - grade * std::sqrt(d2);
+                                 });
 }
 
 }  // namespace dlivo::dynamic
