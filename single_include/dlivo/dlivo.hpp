@@ -2640,13 +2640,15 @@ namespace dlivo::dynamic {
 struct GroundRuleSettings {
   /// false: the paper's rule, a point undecided at its last retry is discarded.
   bool enabled = true;
-  /// Once the short-term map holds this much history, the rule decides an undecided point at
-  /// every retry, not only at its last one; negative: at the last retry only [s]. A road point
-  /// released at once is coloured from an image taken while it was seen, not from one taken
-  /// half a second later, through the car that has driven over it since, and it holds the
-  /// vehicle's height from the next scan on. Before that much history, a column's view is
-  /// one or two sweeps (what lies under a point is not seen yet) and the first scans' attitude
-  /// is still settling, so a whole floor would enter the LIO map tilted.
+  /// Once the short-term map holds this much history, the rule judges an undecided point
+  /// short of K neighbours at every retry, not only at its last one (any other undecided point
+  /// at its last retry); negative: at the last retry only [s]. A road point released at its
+  /// next retry is coloured from an image taken while it was seen, not from one taken half a
+  /// second later, through the car that has driven over it since, and it holds the vehicle's
+  /// height from the next scan on. Before that much history, a column's view is one or two
+  /// sweeps (what lies under a point is not seen yet) and the first scans' attitude is still
+  /// settling: judged from the first scan on, the floor of an office walk's first two scans
+  /// made the next six inconsistent with the LIO map.
   double every_retry_after = 0.5;
   double radius = 1.0;  ///< horizontal radius of the column around the point [m]
   double band = 0.1;    ///< points within this height of the point lie on its surface [m]
