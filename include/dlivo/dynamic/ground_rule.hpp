@@ -28,8 +28,8 @@ struct GroundRuleSettings {
   /// Once the short-term map holds this much history, the rule judges an undecided point
   /// short of K neighbours at every retry, not only at its last one (any other undecided point
   /// at its last retry); negative: at the last retry only [s]. A road point released at its
-  /// next retry is coloured from an image taken while it was seen, not from one taken half a
-  /// second later, through the car that has driven over it since, and it holds the vehicle's
+  /// next retry is coloured from the image of the next frame, not from one taken 0.6 s
+  /// later, through the car that has driven over it since, and it holds the vehicle's
   /// height from the next scan on. Before that much history, a column's view is one or two
   /// sweeps (what lies under a point is not seen yet) and the first scans' attitude is still
   /// settling: judged from the first scan on, the floor of an office walk's first two scans
