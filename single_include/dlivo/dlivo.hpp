@@ -2929,6 +2929,13 @@ struct MoverMemorySettings {
   /// mover from structure the mover uncovered that the sensor had never seen before (the floor
   /// under a passer-by's feet, a wall behind them), so the trail it keeps is short.
   double moving_sensor_duration = 1.0;
+  /// The points the memory relabels seed a growth of this many hops of consistency.grow_radius
+  /// through the scan's static points off structure (memory_growth.hpp) [count]; 0: off. On
+  /// the 20 s OS1-32 dense-crowd walks (odometry, --no-vio) it took label recall 0.831 -> 0.885
+  /// and 0.848 -> 0.896 for precision 0.984 -> 0.981 and 0.983 -> 0.980. The occupancy test
+  /// that bounds it needs a return within 5 cm 0.5 s earlier, which a repeating pattern gives
+  /// on structure and a non-repetitive one often does not: those sensors' defaults turn it off.
+  int grow_steps = 3;
 };
 
 class MoverMemory {
@@ -3916,6 +3923,79 @@ struct DetectorTraitsCheck {
 
 }  // namespace dlivo::dynamic
 // ---- end dlivo/dynamic/detector_traits.hpp ----
+// ---- begin dlivo/dynamic/memory_growth.hpp ----
+// MemoryGrowth: beyond the paper. The points the mover memory relabels dynamic seed a short
+// growth through the scan's static points, so a mover's body is labelled whole and not only
+// in the memory voxels it was confirmed in.
+//
+// A memory voxel is 0.2 m and a walking body is not cut along voxel faces; the parts of it
+// that read stable (motion along the surface) and that no unstable seed's cluster reached are
+// left static next to relabelled ones. The growth walks `steps` hops of `radius` from the
+// relabelled points, breadth first; a point on static structure (the caller's predicate, the
+// detector's occupancy test) is visited but stays static and passes nothing on.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+
+namespace dlivo::dynamic {
+
+class MemoryGrowth {
+ public:
+  void reserve(std::size_t points) {
+    frontier_.reserve(points);
+    next_.reserve(points);
+    open_.reserve(points);
+    visited_.reserve(points);
+  }
+
+  /// Grow from `seeds` (indices of dynamic points) through the points of `grid` (which indexes
+  /// `points`) labelled static: a static point within `radius` [m] of the frontier that is not
+  /// on_structure(p) becomes dynamic and joins the next frontier, for `steps` rounds. Returns
+  /// how many points turned dynamic.
+  template <typename OnStructure>
+  std::size_t run(const Eigen::Vector3f* points, const search::PointGrid& grid,
+                  std::vector<Label>& labels, const std::vector<std::uint32_t>& seeds, float radius,
+                  int steps, OnStructure&& on_structure) {
+    if (steps <= 0 || seeds.empty()) return 0;
+    // open_[c]: static points of cell c not visited yet; spent cells are passed over, and
+    // inside a relabelled body every cell is spent.
+    open_.assign(grid.num_cells(), 0);
+    for (std::size_t c = 0; c < grid.num_cells(); ++c)
+      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
+        open_[c] += labels[*m] == Label::kStatic;
+    visited_.assign(labels.size(), 0);
+    frontier_.assign(seeds.begin(), seeds.end());
+    std::size_t grown = 0;
+    for (int step = 0; step < steps && !frontier_.empty(); ++step) {
+      next_.clear();
+      for (const std::uint32_t q : frontier_)
+        grid.for_each_in_radius_of_cells(
+            points[q], radius, [&](std::size_t c) { return open_[c] > 0; },
+            [&](std::uint32_t j, float, std::size_t c) {
+              if (labels[j] != Label::kStatic || visited_[j]) return;
+              visited_[j] = 1;
+              --open_[c];
+              if (on_structure(points[j])) return;
+              labels[j] = Label::kDynamic;
+              next_.push_back(j);
+            });
+      grown += next_.size();
+      frontier_.swap(next_);
+    }
+    return grown;
+  }
+
+ private:
+  std::vector<std::uint32_t> frontier_, next_;
+  std::vector<std::uint32_t> open_;
+  std::vector<std::uint8_t> visited_;
+};
+
+}  // namespace dlivo::dynamic
+// ---- end dlivo/dynamic/memory_growth.hpp ----
 // ---- begin dlivo/dynamic/st_classifier.hpp ----
 // StClassifier: the S-T test of one query point against the short-term map: its K
 // (bin-capped) nearest neighbours, the validity rules, the S-T normal and its reading, folded
@@ -4148,6 +4228,7 @@ struct FrameStats {
   std::size_t reused = 0;  ///< query voxels that kept a recent stable reading
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
+  std::size_t memory_grown = 0;  ///< static points the memory's growth made dynamic
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
   std::size_t short_skipped = 0;  ///< queued points still short, not searched again
   std::size_t ground_static = 0;  ///< queued entries made static by the ground rule
@@ -4204,6 +4285,8 @@ class DynamicDetector {
     cell_short_.reserve(n);
     rep_.reserve(n);
     seeds_.reserve(n);
+    memory_seeds_.reserve(n);
+    growth_.reserve(n);
     order_.reserve(n);
     sorter_.items().reserve(n);
     members_.reserve(n);
@@ -4657,7 +4740,13 @@ class DynamicDetector {
       if (structure_first) return;
       labels[i] = Label::kDynamic;
       ++stats_.memory_dynamic;
+      memory_seeds_.push_back(i);
     });
+    stats_.memory_grown = growth_.run(
+        scan.points, scan_grid_, labels, memory_seeds_,
+        static_cast<float>(settings_.consistency.grow_radius), settings_.memory.grow_steps,
+        [&](const Eigen::Vector3f& p) { return on_structure(p, t_now); });
+    memory_seeds_.clear();
   }
 
   /// Call f(i) for every valid point, the points of one query cell together (in index order
@@ -4741,6 +4830,8 @@ class DynamicDetector {
   std::vector<PointState> cell_state_;
   std::vector<int> cell_short_;  ///< short_count of each cell's reading (-1: none)
   std::vector<std::uint32_t> rep_, seeds_, order_;
+  std::vector<std::uint32_t> memory_seeds_;  ///< points the memory relabelled this frame
+  MemoryGrowth growth_;
   search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;
@@ -15195,8 +15286,13 @@ PipelineSettings default_settings() {
   // few votes and waits the whole hold: there only points next to dynamic ones wait (letting
   // every point wait cost 4-6 ms per frame on the Avia and Mid-360 walks and drives for an RNR
   // change of 0 to 0.4 points).
-  if (LidarTraits::kPattern == sensors::ScanPattern::kNonRepetitive)
+  if (LidarTraits::kPattern == sensors::ScanPattern::kNonRepetitive) {
     s.visibility.near_dynamic_cell = 1.0;
+    // The occupancy test that bounds the memory's growth seldom finds a return of a sparse
+    // rosette 0.5 s back on structure: on the Avia office walks the growth cost 3-4 points of
+    // precision for 0.6-1.6 points of recall (4 steps; Mid-360 drive: F1 down by 0.01-0.04).
+    s.detector.memory.grow_steps = 0;
+  }
   return s;
 }
 

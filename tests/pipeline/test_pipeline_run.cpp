@@ -142,4 +142,7 @@ TEST_CASE("sensor traits set the detector's defaults") {
   CHECK(os1.visibility.near_dynamic_cell == 0.0);  // every new map point waits
   CHECK(mid.visibility.near_dynamic_cell == doctest::Approx(1.0));
   CHECK(avia.visibility.near_dynamic_cell == doctest::Approx(1.0));
+  CHECK(os1.detector.memory.grow_steps > 0);  // the memory's growth: repeating patterns only
+  CHECK(mid.detector.memory.grow_steps == 0);
+  CHECK(avia.detector.memory.grow_steps == 0);
 }

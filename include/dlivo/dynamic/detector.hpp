@@ -29,6 +29,7 @@
 #include <dlivo/dynamic/detector_traits.hpp>
 #include <dlivo/dynamic/ground_rule.hpp>
 #include <dlivo/dynamic/labels.hpp>
+#include <dlivo/dynamic/memory_growth.hpp>
 #include <dlivo/dynamic/mover_memory.hpp>
 #include <dlivo/dynamic/recent_voxels.hpp>
 #include <dlivo/dynamic/settings.hpp>
@@ -47,6 +48,7 @@ struct FrameStats {
   std::size_t reused = 0;  ///< query voxels that kept a recent stable reading
   std::size_t reasons[static_cast<int>(Reason::kCount)] = {};  ///< of the fine queries
   std::size_t dynamic = 0, pending = 0, memory_dynamic = 0;
+  std::size_t memory_grown = 0;  ///< static points the memory's growth made dynamic
   std::size_t queue_entries = 0, queue_members = 0, released = 0;
   std::size_t short_skipped = 0;  ///< queued points still short, not searched again
   std::size_t ground_static = 0;  ///< queued entries made static by the ground rule
@@ -103,6 +105,8 @@ class DynamicDetector {
     cell_short_.reserve(n);
     rep_.reserve(n);
     seeds_.reserve(n);
+    memory_seeds_.reserve(n);
+    growth_.reserve(n);
     order_.reserve(n);
     sorter_.items().reserve(n);
     members_.reserve(n);
@@ -556,7 +560,13 @@ class DynamicDetector {
       if (structure_first) return;
       labels[i] = Label::kDynamic;
       ++stats_.memory_dynamic;
+      memory_seeds_.push_back(i);
     });
+    stats_.memory_grown = growth_.run(
+        scan.points, scan_grid_, labels, memory_seeds_,
+        static_cast<float>(settings_.consistency.grow_radius), settings_.memory.grow_steps,
+        [&](const Eigen::Vector3f& p) { return on_structure(p, t_now); });
+    memory_seeds_.clear();
   }
 
   /// Call f(i) for every valid point, the points of one query cell together (in index order
@@ -640,6 +650,8 @@ class DynamicDetector {
   std::vector<PointState> cell_state_;
   std::vector<int> cell_short_;  ///< short_count of each cell's reading (-1: none)
   std::vector<std::uint32_t> rep_, seeds_, order_;
+  std::vector<std::uint32_t> memory_seeds_;  ///< points the memory relabelled this frame
+  MemoryGrowth growth_;
   search::detail::RadixSorter sorter_;
   std::vector<PendingMember> members_;
   std::vector<ReleasedPoint> released_;

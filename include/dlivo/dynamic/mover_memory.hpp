@@ -24,6 +24,13 @@ struct MoverMemorySettings {
   /// mover from structure the mover uncovered that the sensor had never seen before (the floor
   /// under a passer-by's feet, a wall behind them), so the trail it keeps is short.
   double moving_sensor_duration = 1.0;
+  /// The points the memory relabels seed a growth of this many hops of consistency.grow_radius
+  /// through the scan's static points off structure (memory_growth.hpp) [count]; 0: off. On
+  /// the 20 s OS1-32 dense-crowd walks (odometry, --no-vio) it took label recall 0.831 -> 0.885
+  /// and 0.848 -> 0.896 for precision 0.984 -> 0.981 and 0.983 -> 0.980. The occupancy test
+  /// that bounds it needs a return within 5 cm 0.5 s earlier, which a repeating pattern gives
+  /// on structure and a non-repetitive one often does not: those sensors' defaults turn it off.
+  int grow_steps = 3;
 };
 
 class MoverMemory {

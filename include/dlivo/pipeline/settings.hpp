@@ -86,8 +86,13 @@ PipelineSettings default_settings() {
   // few votes and waits the whole hold: there only points next to dynamic ones wait (letting
   // every point wait cost 4-6 ms per frame on the Avia and Mid-360 walks and drives for an RNR
   // change of 0 to 0.4 points).
-  if (LidarTraits::kPattern == sensors::ScanPattern::kNonRepetitive)
+  if (LidarTraits::kPattern == sensors::ScanPattern::kNonRepetitive) {
     s.visibility.near_dynamic_cell = 1.0;
+    // The occupancy test that bounds the memory's growth seldom finds a return of a sparse
+    // rosette 0.5 s back on structure: on the Avia office walks the growth cost 3-4 points of
+    // precision for 0.6-1.6 points of recall (4 steps; Mid-360 drive: F1 down by 0.01-0.04).
+    s.detector.memory.grow_steps = 0;
+  }
   return s;
 }
 
