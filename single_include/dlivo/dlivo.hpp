@@ -1869,7 +1869,8 @@ class DelayedQueue {
 // ---- end dlivo/dynamic/delayed_queue.hpp ----
 // ---- begin dlivo/dynamic/detector.hpp ----
 // DynamicDetector: per-scan dynamic point detection (short-term map, S-T normals with
-// validity rules, time-delayed re-evaluation, spatial consistency check, mover memory).
+// validity rules, time-delayed re-evaluation, spatial consistency check, mover memory and the
+// growth from the points it relabels).
 //
 // Per scan, in the pipeline's order:
 //   1. classify(scan, labels): labels every input point static, dynamic, pending or invalid.
