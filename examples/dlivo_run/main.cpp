@@ -41,6 +41,7 @@ struct Options {
   bool no_vio = false;
   bool no_dynamic_patch_mask = false;
   bool pending_masks_patches = false;
+  bool late_lio_map = false;
   double vio_sigma = -1.0;
   bool quiet = false;
   long max_scans = -1;
@@ -153,6 +154,7 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   settings.vio = !o.no_vio && reader.has_camera();
   settings.dynamic_patch_mask = !o.no_dynamic_patch_mask;
   settings.pending_masks_patches = o.pending_masks_patches;
+  if (o.late_lio_map) settings.lio_maps_pending = false;
   if (o.vio_sigma > 0) settings.camera.vio.update.intensity_sigma = o.vio_sigma;
   dlivo::pipeline::Pipeline<> pipeline(reader.calibration(), settings, std::move(known));
 
@@ -305,6 +307,10 @@ int main(int argc, char** argv) {
   app.add_flag("--pending-masks-patches", o.pending_masks_patches,
                "points still pending a decision mask the photometric patches they touch, as "
                "dynamic points do (by default they mask only the colouring)");
+  app.add_flag("--late-lio-map", o.late_lio_map,
+               "points pending a decision enter the LIO map only once released static (the "
+               "default on non-repetitive LiDARs; on spinning ones the LIO maps them at once, "
+               "and the output map waits for the decision either way)");
   app.add_option("--vio-sigma", o.vio_sigma,
                  "photometric noise per pixel [intensity, 0..255] (default 10): larger trusts "
                  "the camera less against the LiDAR")

@@ -15248,6 +15248,15 @@ struct PipelineSettings {
   /// ahead): without them a vehicle's height drifts. Movers among them find no plane of the
   /// static map and fall out of the update at its plane-fit and residual gates.
   bool lio_uses_pending = true;
+  /// true (with lio_uses_pending): the LIO map takes the registered pending points at once
+  /// instead of when they are released static (the output map still waits for the decision).
+  /// On a repeating pattern a point waits mostly at its first sightings, structure the motion
+  /// uncovers, which the registration needs before the queue's 0.2-0.6 s are up: on the 20 s
+  /// OS1-32 office walks (`--no-vio`) ATE 0.175 -> 0.139 and 0.169 -> 0.139 cm, crowd walk
+  /// 0.190 -> 0.162, dense crowds 0.294 -> 0.278 and 0.312 -> 0.292. On a non-repetitive one
+  /// sparse movers wait all their lives: Avia walks 1.61 -> 1.82 and 1.38 -> 1.88 cm, Mid-360
+  /// drives 0.66 -> 0.78 and 0.56 -> 0.86 cm, so those sensors' defaults turn it off.
+  bool lio_maps_pending = true;
   CameraBranchSettings camera;  ///< VIO, image buffering and map colouring
   /// Images that no scan takes (a LiDAR dropout) are camera-only frames: the IMU predicts
   /// the state to each one and the VIO updates it, and its pose joins the trajectory (with
@@ -15293,6 +15302,7 @@ PipelineSettings default_settings() {
     // rosette 0.5 s back on structure: on the Avia office walks the growth cost 3-4 points of
     // precision for 0.6-1.6 points of recall (4 steps; Mid-360 drive: F1 down by 0.01-0.04).
     s.detector.memory.grow_steps = 0;
+    s.lio_maps_pending = false;
   }
   return s;
 }
@@ -15618,9 +15628,12 @@ class Pipeline {
     result_.pose.p = T_upd_.translation();
   }
 
+  bool maps_pending() const { return settings_.lio_uses_pending && settings_.lio_maps_pending; }
+
   std::uint8_t point_use(dynamic::Label l) const {
     if (l == dynamic::Label::kStatic) return lio::kRegisterAndMap;
-    if (l == dynamic::Label::kPending && settings_.lio_uses_pending) return lio::kRegisterOnly;
+    if (l == dynamic::Label::kPending && settings_.lio_uses_pending)
+      return settings_.lio_maps_pending ? lio::kRegisterAndMap : lio::kRegisterOnly;
     return lio::kUnused;
   }
 
@@ -15727,9 +15740,10 @@ class Pipeline {
     if (settings_.dynamic) collect_released();
     if (estimator_) {
       // The update's own downsampled static points, placed with the updated pose (the first
-      // scan built the map already), and the late static points of earlier scans.
+      // scan built the map already), and the late static points of earlier scans unless the
+      // map took them while they were pending.
       if (!map_built_this_frame_) estimator_->insert_update_points();
-      if (!late_static_.empty()) estimator_->insert(late_static_);
+      if (!late_static_.empty() && !maps_pending()) estimator_->insert(late_static_);
     }
     if (filters_visibility()) test_visibility();
     output_map_.maintain(T_upd_.translation().cast<float>());

@@ -1,5 +1,6 @@
 // The composed pipeline on short generated sequences: with known poses the labels must find
-// the movers and keep the static scene; with odometry the trajectory must follow the truth.
+// the movers and keep the static scene; with odometry the trajectory must follow the truth;
+// the sensor traits pick the defaults; the LIO map takes pending points at once or late.
 #include <doctest/doctest.h>
 #include <dlivo/pipeline.hpp>
 #include <dlivo/sim/generator.hpp>
@@ -145,4 +146,54 @@ TEST_CASE("sensor traits set the detector's defaults") {
   CHECK(os1.detector.memory.grow_steps > 0);  // the memory's growth: repeating patterns only
   CHECK(mid.detector.memory.grow_steps == 0);
   CHECK(avia.detector.memory.grow_steps == 0);
+  CHECK(os1.lio_maps_pending);  // pending points enter the LIO map at once: repeating only
+  CHECK_FALSE(mid.lio_maps_pending);
+  CHECK_FALSE(avia.lio_maps_pending);
+}
+
+TEST_CASE("the LIO map takes pending points at once, or only once they are released static") {
+  dlivo::sim::SequenceSpec spec;
+  spec.scene = "office";
+  spec.motion = "walk";
+  spec.seconds = 2.0;
+  spec.camera = false;
+  // Per frame: the LIO map's points, and whether the scan kept points pending.
+  auto run = [&](bool maps_pending) {
+    dlivo::sim::Generator gen(spec);
+    auto settings = dlivo::pipeline::default_settings_for(gen.calibration());
+    REQUIRE(settings.lio_maps_pending);  // the OS1-32 default
+    settings.lio_maps_pending = maps_pending;
+    dlivo::pipeline::Pipeline<> pipeline(gen.calibration(), settings);
+    const auto& imu = gen.imu().noisy;
+    std::size_t next_imu = 0;
+    dlivo::sim::SimScan sim_scan;
+    std::vector<std::size_t> map_points;
+    for (int k = 0; k < gen.scan_count(); ++k) {
+      gen.scan(k, sim_scan);
+      while (next_imu < imu.size() && imu[next_imu].stamp_ns <= sim_scan.scan.end_ns)
+        pipeline.add_imu(imu[next_imu++]);
+      pipeline.process(sim_scan.scan);
+      map_points.push_back(pipeline.estimator()->map().num_points());
+    }
+    return map_points;
+  };
+  const std::vector<std::size_t> early = run(true), late = run(false);
+  REQUIRE(early.size() == late.size());
+  auto first_map = [](const std::vector<std::size_t>& m) {
+    std::size_t k = 0;
+    while (k < m.size() && m[k] == 0) ++k;
+    return k;
+  };
+  MESSAGE("first LIO map at scan " << first_map(early) << " (pending points mapped at once), "
+                                   << first_map(late) << " (mapped when released)");
+  // The first sweeps decide nothing (fewer than three temporal bins): mapped at once, the
+  // map starts with the first scan; otherwise it waits for a scan with decided points.
+  CHECK(first_map(early) < first_map(late));
+  CHECK(first_map(late) < early.size());
+  // The same scene either way: the maps end within 25 % of each other (released points are
+  // not mapped a second time).
+  const double ratio = static_cast<double>(early.back()) / static_cast<double>(late.back());
+  MESSAGE("LIO map points at the end: " << early.back() << " against " << late.back());
+  CHECK(ratio > 0.8);
+  CHECK(ratio < 1.25);
 }

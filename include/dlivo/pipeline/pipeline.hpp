@@ -360,9 +360,12 @@ class Pipeline {
     result_.pose.p = T_upd_.translation();
   }
 
+  bool maps_pending() const { return settings_.lio_uses_pending && settings_.lio_maps_pending; }
+
   std::uint8_t point_use(dynamic::Label l) const {
     if (l == dynamic::Label::kStatic) return lio::kRegisterAndMap;
-    if (l == dynamic::Label::kPending && settings_.lio_uses_pending) return lio::kRegisterOnly;
+    if (l == dynamic::Label::kPending && settings_.lio_uses_pending)
+      return settings_.lio_maps_pending ? lio::kRegisterAndMap : lio::kRegisterOnly;
     return lio::kUnused;
   }
 
@@ -469,9 +472,10 @@ class Pipeline {
     if (settings_.dynamic) collect_released();
     if (estimator_) {
       // The update's own downsampled static points, placed with the updated pose (the first
-      // scan built the map already), and the late static points of earlier scans.
+      // scan built the map already), and the late static points of earlier scans unless the
+      // map took them while they were pending.
       if (!map_built_this_frame_) estimator_->insert_update_points();
-      if (!late_static_.empty()) estimator_->insert(late_static_);
+      if (!late_static_.empty() && !maps_pending()) estimator_->insert(late_static_);
     }
     if (filters_visibility()) test_visibility();
     output_map_.maintain(T_upd_.translation().cast<float>());
