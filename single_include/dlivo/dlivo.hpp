@@ -1410,6 +1410,65 @@ class PointDbscan {
 
 }  // namespace dlivo::dynamic
 // ---- end dlivo/dynamic/dbscan.hpp ----
+// ---- begin dlivo/dynamic/detail/region_growth.hpp ----
+// RegionGrowth: the breadth-first walk through a scan's points that both growths of the
+// detector share: the spatial consistency check growing its accepted clusters, and
+// MemoryGrowth growing from the points the mover memory relabels.
+//
+// Each point is visited at most once, and a grid cell whose points have all been visited is
+// not searched again: inside a dense mover every cell is soon spent, and a frontier point
+// there costs a few cell lookups and no point tests. What a visited point becomes, and whether
+// it carries the growth on, is the caller's decision.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+
+namespace dlivo::dynamic::detail {
+
+class RegionGrowth {
+ public:
+  void reserve(std::size_t points) {
+    open_.reserve(points);
+    visited_.reserve(points);
+  }
+
+  /// Start a growth over the n points that `grid` indexes: point i may be visited only if
+  /// open(i) holds.
+  template <typename Open>
+  void begin(const search::PointGrid& grid, std::size_t n, Open&& open) {
+    visited_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) visited_[i] = open(i) ? 0 : 1;
+    open_.assign(grid.num_cells(), 0);
+    for (std::size_t c = 0; c < grid.num_cells(); ++c)
+      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
+        open_[c] += visited_[*m] == 0;
+  }
+
+  /// Offer the unvisited open points within `radius` [m] of q to claim(j): a point it claims
+  /// (returns true for) is visited and never offered again; one it declines stays open (the
+  /// consistency check declines points outside one cluster's box, which another's may hold).
+  template <typename Claim>
+  void visit_near(const search::PointGrid& grid, const Eigen::Vector3f& q, float radius,
+                  Claim&& claim) {
+    grid.for_each_in_radius_of_cells(
+        q, radius, [&](std::size_t c) { return open_[c] > 0; },
+        [&](std::uint32_t j, float, std::size_t c) {
+          if (visited_[j] != 0 || !claim(j)) return;
+          visited_[j] = 1;
+          --open_[c];
+        });
+  }
+
+ private:
+  std::vector<std::uint32_t> open_;    ///< per grid cell: open points not visited yet
+  std::vector<std::uint8_t> visited_;  ///< per point: visited, or never open
+};
+
+}  // namespace dlivo::dynamic::detail
+// ---- end dlivo/dynamic/detail/region_growth.hpp ----
 
 namespace dlivo::dynamic {
 
@@ -1450,7 +1509,7 @@ class SpatialConsistencyCheck {
     on_structure_.reserve(points);
     dynamic_.reserve(points);
     cluster_of_.reserve(points);
-    open_.reserve(points);
+    region_.reserve(points);
   }
 
   /// Run on one scan. `scan_grid` indexes the scan's valid points; `seeds` are indices of the
@@ -1515,7 +1574,8 @@ class SpatialConsistencyCheck {
         ++stats_.accepted;
       }
     }
-    // candidate_of_ now marks dynamic points (1) for the growth; reset it first.
+    // candidate_of_ now marks the points of accepted clusters (1), which the growth passes
+    // over; reset it first.
     for (std::uint32_t i : candidates_) candidate_of_[i] = 0;
     cluster_of_.clear();
     // Accepted clusters keep their points, except the upsampled ones that lie on structure
@@ -1531,26 +1591,22 @@ class SpatialConsistencyCheck {
     if (s.grow_radius > 0.0) {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
-      count_open(scan_grid, eligible);
+      region_.begin(scan_grid, n, [&](std::size_t i) {
+        return candidate_of_[i] == 0 && (eligible == nullptr || eligible[i] != 0);
+      });
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue
-        const Eigen::Vector3f& q = points[dynamic_[f]];
         const auto id = static_cast<std::size_t>(cluster_of_[f]);
         const Eigen::Vector3f lo = box_lo_[id] - margin, hi = box_hi_[id] + margin;
-        // Only cells with points left to visit are searched: inside a dense mover that is
-        // none, and a cell's visited points would be passed over anyway.
-        scan_grid.for_each_in_radius_of_cells(
-            q, gr, [&](std::size_t c) { return open_[c] > 0; },
-            [&](std::uint32_t j, float, std::size_t c) {
-              if (candidate_of_[j] != 0 || (eligible != nullptr && eligible[j] == 0)) return;
-              const Eigen::Vector3f& p = points[j];
-              if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return;
-              candidate_of_[j] = 1;  // visited either way
-              --open_[c];
-              if (on_structure(p)) return;
-              dynamic_.push_back(j);
-              cluster_of_.push_back(static_cast<std::int32_t>(id));
-              ++stats_.grown;
-            });
+        region_.visit_near(scan_grid, points[dynamic_[f]], gr, [&](std::uint32_t j) {
+          const Eigen::Vector3f& p = points[j];
+          if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return false;
+          if (!on_structure(p)) {
+            dynamic_.push_back(j);
+            cluster_of_.push_back(static_cast<std::int32_t>(id));
+            ++stats_.grown;
+          }
+          return true;
+        });
       }
     }
     stats_.dynamic_points = dynamic_.size();
@@ -1562,17 +1618,9 @@ class SpatialConsistencyCheck {
   const ConsistencyStats& stats() const { return stats_; }
 
  private:
-  /// open_[c] = points of scan cell c the growth may still visit (eligible, not yet visited).
-  void count_open(const search::PointGrid& grid, const std::uint8_t* eligible) {
-    open_.assign(grid.num_cells(), 0);
-    for (std::size_t c = 0; c < grid.num_cells(); ++c)
-      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
-        open_[c] += candidate_of_[*m] == 0 && (eligible == nullptr || eligible[*m] != 0);
-  }
-
   PointDbscan dbscan_;
   std::vector<std::uint8_t> candidate_of_;
-  std::vector<std::uint32_t> open_;
+  detail::RegionGrowth region_;
   std::vector<std::uint32_t> candidates_;
   std::vector<Eigen::Vector3f> positions_;
   std::vector<std::int32_t> labels_;
@@ -3948,8 +3996,7 @@ class MemoryGrowth {
   void reserve(std::size_t points) {
     frontier_.reserve(points);
     next_.reserve(points);
-    open_.reserve(points);
-    visited_.reserve(points);
+    region_.reserve(points);
   }
 
   /// Grow from `seeds` (indices of dynamic points) through the points of `grid` (which indexes
@@ -3961,28 +4008,19 @@ class MemoryGrowth {
                   std::vector<Label>& labels, const std::vector<std::uint32_t>& seeds, float radius,
                   int steps, OnStructure&& on_structure) {
     if (steps <= 0 || seeds.empty()) return 0;
-    // open_[c]: static points of cell c not visited yet; spent cells are passed over, and
-    // inside a relabelled body every cell is spent.
-    open_.assign(grid.num_cells(), 0);
-    for (std::size_t c = 0; c < grid.num_cells(); ++c)
-      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
-        open_[c] += labels[*m] == Label::kStatic;
-    visited_.assign(labels.size(), 0);
+    region_.begin(grid, labels.size(), [&](std::size_t i) { return labels[i] == Label::kStatic; });
     frontier_.assign(seeds.begin(), seeds.end());
     std::size_t grown = 0;
     for (int step = 0; step < steps && !frontier_.empty(); ++step) {
       next_.clear();
       for (const std::uint32_t q : frontier_)
-        grid.for_each_in_radius_of_cells(
-            points[q], radius, [&](std::size_t c) { return open_[c] > 0; },
-            [&](std::uint32_t j, float, std::size_t c) {
-              if (labels[j] != Label::kStatic || visited_[j]) return;
-              visited_[j] = 1;
-              --open_[c];
-              if (on_structure(points[j])) return;
-              labels[j] = Label::kDynamic;
-              next_.push_back(j);
-            });
+        region_.visit_near(grid, points[q], radius, [&](std::uint32_t j) {
+          if (!on_structure(points[j])) {
+            labels[j] = Label::kDynamic;
+            next_.push_back(j);
+          }
+          return true;
+        });
       grown += next_.size();
       frontier_.swap(next_);
     }
@@ -3991,8 +4029,7 @@ class MemoryGrowth {
 
  private:
   std::vector<std::uint32_t> frontier_, next_;
-  std::vector<std::uint32_t> open_;
-  std::vector<std::uint8_t> visited_;
+  detail::RegionGrowth region_;
 };
 
 }  // namespace dlivo::dynamic

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include <dlivo/dynamic/dbscan.hpp>
+#include <dlivo/dynamic/detail/region_growth.hpp>
 #include <dlivo/search/point_grid.hpp>
 
 namespace dlivo::dynamic {
@@ -68,7 +69,7 @@ class SpatialConsistencyCheck {
     on_structure_.reserve(points);
     dynamic_.reserve(points);
     cluster_of_.reserve(points);
-    open_.reserve(points);
+    region_.reserve(points);
   }
 
   /// Run on one scan. `scan_grid` indexes the scan's valid points; `seeds` are indices of the
@@ -133,7 +134,8 @@ class SpatialConsistencyCheck {
         ++stats_.accepted;
       }
     }
-    // candidate_of_ now marks dynamic points (1) for the growth; reset it first.
+    // candidate_of_ now marks the points of accepted clusters (1), which the growth passes
+    // over; reset it first.
     for (std::uint32_t i : candidates_) candidate_of_[i] = 0;
     cluster_of_.clear();
     // Accepted clusters keep their points, except the upsampled ones that lie on structure
@@ -149,26 +151,22 @@ class SpatialConsistencyCheck {
     if (s.grow_radius > 0.0) {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
-      count_open(scan_grid, eligible);
+      region_.begin(scan_grid, n, [&](std::size_t i) {
+        return candidate_of_[i] == 0 && (eligible == nullptr || eligible[i] != 0);
+      });
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue
-        const Eigen::Vector3f& q = points[dynamic_[f]];
         const auto id = static_cast<std::size_t>(cluster_of_[f]);
         const Eigen::Vector3f lo = box_lo_[id] - margin, hi = box_hi_[id] + margin;
-        // Only cells with points left to visit are searched: inside a dense mover that is
-        // none, and a cell's visited points would be passed over anyway.
-        scan_grid.for_each_in_radius_of_cells(
-            q, gr, [&](std::size_t c) { return open_[c] > 0; },
-            [&](std::uint32_t j, float, std::size_t c) {
-              if (candidate_of_[j] != 0 || (eligible != nullptr && eligible[j] == 0)) return;
-              const Eigen::Vector3f& p = points[j];
-              if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return;
-              candidate_of_[j] = 1;  // visited either way
-              --open_[c];
-              if (on_structure(p)) return;
-              dynamic_.push_back(j);
-              cluster_of_.push_back(static_cast<std::int32_t>(id));
-              ++stats_.grown;
-            });
+        region_.visit_near(scan_grid, points[dynamic_[f]], gr, [&](std::uint32_t j) {
+          const Eigen::Vector3f& p = points[j];
+          if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) return false;
+          if (!on_structure(p)) {
+            dynamic_.push_back(j);
+            cluster_of_.push_back(static_cast<std::int32_t>(id));
+            ++stats_.grown;
+          }
+          return true;
+        });
       }
     }
     stats_.dynamic_points = dynamic_.size();
@@ -180,17 +178,9 @@ class SpatialConsistencyCheck {
   const ConsistencyStats& stats() const { return stats_; }
 
  private:
-  /// open_[c] = points of scan cell c the growth may still visit (eligible, not yet visited).
-  void count_open(const search::PointGrid& grid, const std::uint8_t* eligible) {
-    open_.assign(grid.num_cells(), 0);
-    for (std::size_t c = 0; c < grid.num_cells(); ++c)
-      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
-        open_[c] += candidate_of_[*m] == 0 && (eligible == nullptr || eligible[*m] != 0);
-  }
-
   PointDbscan dbscan_;
   std::vector<std::uint8_t> candidate_of_;
-  std::vector<std::uint32_t> open_;
+  detail::RegionGrowth region_;
   std::vector<std::uint32_t> candidates_;
   std::vector<Eigen::Vector3f> positions_;
   std::vector<std::int32_t> labels_;

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <dlivo/dynamic/detail/region_growth.hpp>
 #include <dlivo/dynamic/labels.hpp>
 #include <dlivo/search/point_grid.hpp>
 
@@ -24,8 +25,7 @@ class MemoryGrowth {
   void reserve(std::size_t points) {
     frontier_.reserve(points);
     next_.reserve(points);
-    open_.reserve(points);
-    visited_.reserve(points);
+    region_.reserve(points);
   }
 
   /// Grow from `seeds` (indices of dynamic points) through the points of `grid` (which indexes
@@ -37,28 +37,19 @@ class MemoryGrowth {
                   std::vector<Label>& labels, const std::vector<std::uint32_t>& seeds, float radius,
                   int steps, OnStructure&& on_structure) {
     if (steps <= 0 || seeds.empty()) return 0;
-    // open_[c]: static points of cell c not visited yet; spent cells are passed over, and
-    // inside a relabelled body every cell is spent.
-    open_.assign(grid.num_cells(), 0);
-    for (std::size_t c = 0; c < grid.num_cells(); ++c)
-      for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
-        open_[c] += labels[*m] == Label::kStatic;
-    visited_.assign(labels.size(), 0);
+    region_.begin(grid, labels.size(), [&](std::size_t i) { return labels[i] == Label::kStatic; });
     frontier_.assign(seeds.begin(), seeds.end());
     std::size_t grown = 0;
     for (int step = 0; step < steps && !frontier_.empty(); ++step) {
       next_.clear();
       for (const std::uint32_t q : frontier_)
-        grid.for_each_in_radius_of_cells(
-            points[q], radius, [&](std::size_t c) { return open_[c] > 0; },
-            [&](std::uint32_t j, float, std::size_t c) {
-              if (labels[j] != Label::kStatic || visited_[j]) return;
-              visited_[j] = 1;
-              --open_[c];
-              if (on_structure(points[j])) return;
-              labels[j] = Label::kDynamic;
-              next_.push_back(j);
-            });
+        region_.visit_near(grid, points[q], radius, [&](std::uint32_t j) {
+          if (!on_structure(points[j])) {
+            labels[j] = Label::kDynamic;
+            next_.push_back(j);
+          }
+          return true;
+        });
       grown += next_.size();
       frontier_.swap(next_);
     }
@@ -67,8 +58,7 @@ class MemoryGrowth {
 
  private:
   std::vector<std::uint32_t> frontier_, next_;
-  std::vector<std::uint32_t> open_;
-  std::vector<std::uint8_t> visited_;
+  detail::RegionGrowth region_;
 };
 
 }  // namespace dlivo::dynamic
