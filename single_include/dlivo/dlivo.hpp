@@ -2362,6 +2362,10 @@ class TimedVoxelGrid {
 }  // namespace dlivo::search
 // ---- end dlivo/search/timed_voxel_grid.hpp ----
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace dlivo::dynamic {
 
 namespace detail {
@@ -2395,6 +2399,43 @@ inline int lowest_bit(std::uint64_t m) {
   while ((m >> i & 1u) == 0) ++i;
   return i;
 #endif
+}
+
+/// How a walk through a run of a voxel's points ended: a point taken at or before t within the
+/// radius (kFound), a point taken after t first (kNewer: the walk stops there, as occupied_in's
+/// does), or neither.
+enum class RunAnswer { kNone, kFound, kNewer };
+
+/// The walk of occupied_in() over pts[0..n) with the distance test, in the same order and with
+/// the same arithmetic (four points at a time with SSE2).
+inline RunAnswer old_point_near(const search::TimedPoint* pts, std::uint32_t n,
+                                const Eigen::Vector3f& p, float r2, float t) {
+  std::uint32_t i = 0;
+#if defined(__SSE2__)
+  const __m128 pv = _mm_set_ps(0.0f, p.z(), p.y(), p.x());  // lanes x, y, z, t
+  const __m128 r2v = _mm_set1_ps(r2), tv = _mm_set1_ps(t);
+  for (; i + 4 <= n; i += 4) {
+    __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[i].x), pv);
+    __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[i + 1].x), pv);
+    __m128 c = _mm_sub_ps(_mm_loadu_ps(&pts[i + 2].x), pv);
+    __m128 d = _mm_sub_ps(_mm_loadu_ps(&pts[i + 3].x), pv);
+    _MM_TRANSPOSE4_PS(a, b, c, d);  // a = dx of the four points, b = dy, c = dz, d = t
+    const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c));
+    const int near = _mm_movemask_ps(_mm_cmple_ps(d2, r2v));
+    const int newer = _mm_movemask_ps(_mm_cmpgt_ps(d, tv));
+    // Only the lanes before the first newer point count, as the one-at-a-time walk stops there.
+    const int before = newer == 0 ? 0xf : (1 << lowest_bit(static_cast<std::uint64_t>(newer))) - 1;
+    if ((near & before) != 0) return RunAnswer::kFound;
+    if (newer != 0) return RunAnswer::kNewer;
+  }
+#endif
+  for (; i < n; ++i) {
+    const search::TimedPoint& q = pts[i];
+    if (q.t > t) return RunAnswer::kNewer;
+    const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
+    if (dx * dx + dy * dy + dz * dz <= r2) return RunAnswer::kFound;
+  }
+  return RunAnswer::kNone;
 }
 
 }  // namespace detail
@@ -2491,17 +2532,14 @@ class ShortTermMap {
     const float inv = grid_.inv_voxel_size();
     const VoxelKey own = search::voxel_of(p.x(), p.y(), p.z(), inv);
     const float r2 = radius * radius;
-    auto near_p = [&](const search::TimedPoint& q) {
-      const float dx = q.x - p.x(), dy = q.y - p.y(), dz = q.z - p.z();
-      return dx * dx + dy * dy + dz * dz <= r2;
-    };
     // p's own voxel first: on occupied structure the answer is almost always found there.
-    if (const auto* v = grid_.find(own); v != nullptr && occupied_in(*v, t, near_p)) return true;
+    if (const auto* v = grid_.find(own); v != nullptr && occupied_near_in(*v, t, p, r2))
+      return true;
     const VoxelKey lo = search::voxel_of(p.x() - radius, p.y() - radius, p.z() - radius, inv);
     const VoxelKey hi = search::voxel_of(p.x() + radius, p.y() + radius, p.z() + radius, inv);
     return any_voxel_in(lo, hi,
                         [&](const VoxelKey& k, const search::TimedVoxelGrid::VoxelRecord& v) {
-                          return k != own && occupied_in(v, t, near_p);
+                          return k != own && occupied_near_in(v, t, p, r2);
                         });
   }
 
@@ -2669,6 +2707,23 @@ class ShortTermMap {
       const search::TimedPoint& q = b[(v.head + i) & mask];
       if (q.t > t) break;
       if (inside(q)) return true;
+    }
+    return false;
+  }
+
+  /// occupied_in() with the test "within sqrt(r2) of p": the same answer, for the test that
+  /// most structure checks make. A mover's place holds no old point nearby, so the walk goes
+  /// through all of its voxel's older points: they are tested four at a time where SSE2 is
+  /// available.
+  bool occupied_near_in(const search::TimedVoxelGrid::VoxelRecord& v, float t,
+                        const Eigen::Vector3f& p, float r2) const {
+    const search::TimedPoint* base = grid_.block(v);
+    const std::uint32_t first = std::min(v.size, (1u << v.log2_capacity) - v.head);
+    const search::TimedPoint* runs[2] = {base + v.head, base};  // the ring's two runs
+    const std::uint32_t lens[2] = {first, v.size - first};
+    for (int seg = 0; seg < 2; ++seg) {
+      const detail::RunAnswer a = detail::old_point_near(runs[seg], lens[seg], p, r2, t);
+      if (a != detail::RunAnswer::kNone) return a == detail::RunAnswer::kFound;
     }
     return false;
   }

@@ -218,28 +218,39 @@ TEST_CASE("a block's box mask holds exactly the bits of its voxels inside the bo
 }
 
 TEST_CASE("occupancy within a radius agrees with a brute force over all points") {
-  std::mt19937 rng(13);
-  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
-  ShortTermMap map;
-  std::vector<TestScan> all;
-  for (int k = 0; k < 6; ++k) {
-    TestScan s = make_scan(rng, 0.1 * k, 150);
-    map.insert_scan(s.p.data(), s.t.data(), nullptr, s.p.size(), Eigen::Vector3d::Zero(), s.end);
-    all.push_back(s);
+  // Sparse voxels (a few points each), and dense ones whose rings have wrapped after the
+  // window expired its first scans (the walk then covers two runs, four points at a time).
+  struct Case {
+    int points_per_scan, scans;
+  };
+  for (const Case c : {Case{150, 6}, Case{4000, 14}}) {
+    CAPTURE(c.points_per_scan);
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+    ShortTermMap map;
+    for (int k = 0; k < c.scans; ++k) {
+      TestScan s = make_scan(rng, 0.1 * k, c.points_per_scan);
+      map.insert_scan(s.p.data(), s.t.data(), nullptr, s.p.size(), Eigen::Vector3d::Zero(), s.end);
+    }
+    std::vector<dlivo::search::TimedPoint> stored;
+    map.grid().for_each_point([&](const dlivo::search::TimedPoint& q) { stored.push_back(q); });
+    const double first = 0.1 * std::max(0, c.scans - 10);  // the window keeps ten scans
+    int occupied = 0;
+    for (int j = 0; j < 2000; ++j) {
+      const Eigen::Vector3f q(u(rng), u(rng), 0.5f * u(rng));
+      const float radius = c.points_per_scan > 1000 ? 0.01f + 0.02f * (u(rng) + 2.0f)
+                                                    : 0.02f + 0.1f * (u(rng) + 2.0f);
+      const double before = first + 0.05 + 0.1 * (u(rng) + 2.0f);
+      const float t = map.local_time(before);
+      bool expected = false;
+      for (const dlivo::search::TimedPoint& p : stored) {
+        const float dx = p.x - q.x(), dy = p.y - q.y(), dz = p.z - q.z();
+        expected = expected || (p.t <= t && dx * dx + dy * dy + dz * dz <= radius * radius);
+      }
+      REQUIRE(map.occupied_before(q, radius, t) == expected);
+      occupied += expected;
+    }
+    CHECK(occupied > 200);
+    CHECK(occupied < 1800);
   }
-  int occupied = 0;
-  for (int j = 0; j < 2000; ++j) {
-    const Eigen::Vector3f q(u(rng), u(rng), 0.5f * u(rng));
-    const float radius = 0.02f + 0.1f * (u(rng) + 2.0f);
-    const double before = 0.05 + 0.1 * (u(rng) + 2.0f);
-    bool expected = false;
-    for (const TestScan& s : all)
-      for (std::size_t i = 0; i < s.p.size(); ++i)
-        expected = expected || (map.local_time(s.t[i]) <= map.local_time(before) &&
-                                (s.p[i] - q).squaredNorm() <= radius * radius);
-    REQUIRE(map.occupied_before(q, radius, map.local_time(before)) == expected);
-    occupied += expected;
-  }
-  CHECK(occupied > 200);
-  CHECK(occupied < 1800);
 }
