@@ -1051,6 +1051,8 @@ class PointGrid {
     scatter_members();
   }
 
+  /// The points the grid indexes (those given to build()).
+  const Eigen::Vector3f* points() const { return points_; }
   float cell_size() const { return cell_size_; }
   float inv_cell_size() const { return inv_; }
   std::size_t num_cells() const { return cell_keys_.size(); }
@@ -1415,9 +1417,11 @@ class PointDbscan {
 // detector share: the spatial consistency check growing its accepted clusters, and
 // MemoryGrowth growing from the points the mover memory relabels.
 //
-// Each point is visited at most once, and a grid cell whose points have all been visited is
-// not searched again: inside a dense mover every cell is soon spent, and a frontier point
-// there costs a few cell lookups and no point tests. What a visited point becomes, and whether
+// Each point is visited at most once. Every grid cell keeps the list of its points not visited
+// yet, in their order in the grid, and a visit walks only that list: around a mover the cells
+// that the growth reaches hold floor and wall points it never takes (out of reach, or outside
+// a cluster's box), and each frontier point nearby would otherwise test all of them again.
+// A cell with no point left is not searched at all. What a visited point becomes, and whether
 // it carries the growth on, is the caller's decision.
 
 #include <Eigen/Core>
@@ -1431,40 +1435,55 @@ namespace dlivo::dynamic::detail {
 class RegionGrowth {
  public:
   void reserve(std::size_t points) {
-    open_.reserve(points);
-    visited_.reserve(points);
+    unvisited_.reserve(points);
+    count_.reserve(points);
+    start_.reserve(points);
   }
 
-  /// Start a growth over the n points that `grid` indexes: point i may be visited only if
+  /// Start a growth over the points that `grid` indexes: point i may be visited only if
   /// open(i) holds.
   template <typename Open>
-  void begin(const search::PointGrid& grid, std::size_t n, Open&& open) {
-    visited_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) visited_[i] = open(i) ? 0 : 1;
-    open_.assign(grid.num_cells(), 0);
-    for (std::size_t c = 0; c < grid.num_cells(); ++c)
+  void begin(const search::PointGrid& grid, Open&& open) {
+    const std::size_t cells = grid.num_cells();
+    count_.assign(cells, 0);
+    start_.resize(cells);
+    unvisited_.resize(grid.num_points());
+    std::uint32_t next = 0;
+    for (std::size_t c = 0; c < cells; ++c) {
+      start_[c] = next;
       for (const std::uint32_t* m = grid.cell_begin(c); m != grid.cell_end(c); ++m)
-        open_[c] += visited_[*m] == 0;
+        if (open(static_cast<std::size_t>(*m))) unvisited_[next + count_[c]++] = *m;
+      next += static_cast<std::uint32_t>(grid.cell_size_of(c));
+    }
   }
 
-  /// Offer the unvisited open points within `radius` [m] of q to claim(j): a point it claims
-  /// (returns true for) is visited and never offered again; one it declines stays open (the
-  /// consistency check declines points outside one cluster's box, which another's may hold).
+  /// Offer the unvisited open points within `radius` [m] of q to claim(j), cell by cell in
+  /// the grid's order and in grid order within a cell: a point it claims (returns true for)
+  /// is visited and never offered again; one it declines stays open (the consistency check
+  /// declines points outside one cluster's box, which another's may hold).
   template <typename Claim>
   void visit_near(const search::PointGrid& grid, const Eigen::Vector3f& q, float radius,
                   Claim&& claim) {
-    grid.for_each_in_radius_of_cells(
-        q, radius, [&](std::size_t c) { return open_[c] > 0; },
-        [&](std::uint32_t j, float, std::size_t c) {
-          if (visited_[j] != 0 || !claim(j)) return;
-          visited_[j] = 1;
-          --open_[c];
-        });
+    const float r2 = radius * radius;
+    const Eigen::Vector3f* points = grid.points();
+    grid.any_cell_in_box(q, radius, [&](std::size_t c) {
+      std::uint32_t& count = count_[c];
+      std::uint32_t* list = unvisited_.data() + start_[c];
+      std::uint32_t kept = 0;
+      for (std::uint32_t k = 0; k < count; ++k) {
+        const std::uint32_t j = list[k];
+        if ((points[j] - q).squaredNorm() <= r2 && claim(j)) continue;  // visited
+        list[kept++] = j;  // the walk keeps the list's order
+      }
+      count = kept;
+      return false;  // every cell
+    });
   }
 
  private:
-  std::vector<std::uint32_t> open_;    ///< per grid cell: open points not visited yet
-  std::vector<std::uint8_t> visited_;  ///< per point: visited, or never open
+  std::vector<std::uint32_t> unvisited_;  ///< per cell, from start_: its unvisited open points
+  std::vector<std::uint32_t> count_;      ///< per cell: how many
+  std::vector<std::uint32_t> start_;
 };
 
 }  // namespace dlivo::dynamic::detail
@@ -1591,7 +1610,7 @@ class SpatialConsistencyCheck {
     if (s.grow_radius > 0.0) {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
-      region_.begin(scan_grid, n, [&](std::size_t i) {
+      region_.begin(scan_grid, [&](std::size_t i) {
         return candidate_of_[i] == 0 && (eligible == nullptr || eligible[i] != 0);
       });
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue
@@ -4063,7 +4082,7 @@ class MemoryGrowth {
                   std::vector<Label>& labels, const std::vector<std::uint32_t>& seeds, float radius,
                   int steps, OnStructure&& on_structure) {
     if (steps <= 0 || seeds.empty()) return 0;
-    region_.begin(grid, labels.size(), [&](std::size_t i) { return labels[i] == Label::kStatic; });
+    region_.begin(grid, [&](std::size_t i) { return labels[i] == Label::kStatic; });
     frontier_.assign(seeds.begin(), seeds.end());
     std::size_t grown = 0;
     for (int step = 0; step < steps && !frontier_.empty(); ++step) {

@@ -24,7 +24,7 @@ TEST_CASE("the region growth offers what a brute-force scan of the open points w
     for (auto& o : open) o = (rng() % 4) != 0;  // a quarter never open
     std::vector<std::uint8_t> claimed(points.size(), 0);
     RegionGrowth region;
-    region.begin(grid, points.size(), [&](std::size_t i) { return open[i] != 0; });
+    region.begin(grid, [&](std::size_t i) { return open[i] != 0; });
 
     std::size_t offered_total = 0, declined_total = 0;
     for (int query = 0; query < 150; ++query) {
@@ -59,7 +59,7 @@ TEST_CASE("a claimed point is never offered again, and begin() opens the points 
   dlivo::search::PointGrid grid;
   grid.build(points.data(), points.size(), 1.0f);  // one cell
   RegionGrowth region;
-  region.begin(grid, points.size(), [](std::size_t i) { return i != 3; });
+  region.begin(grid, [](std::size_t i) { return i != 3; });
   int offers = 0;
   region.visit_near(grid, points[0], 0.5f, [&](std::uint32_t j) {
     ++offers;
@@ -73,7 +73,7 @@ TEST_CASE("a claimed point is never offered again, and begin() opens the points 
   });
   CHECK(offers == 9);
   // A new begin() opens the points again.
-  region.begin(grid, points.size(), [](std::size_t) { return true; });
+  region.begin(grid, [](std::size_t) { return true; });
   region.visit_near(grid, points[5], 0.5f, [&](std::uint32_t) {
     ++offers;
     return false;

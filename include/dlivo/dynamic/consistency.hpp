@@ -151,7 +151,7 @@ class SpatialConsistencyCheck {
     if (s.grow_radius > 0.0) {
       const auto gr = static_cast<float>(s.grow_radius);
       const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(s.grow_margin));
-      region_.begin(scan_grid, n, [&](std::size_t i) {
+      region_.begin(scan_grid, [&](std::size_t i) {
         return candidate_of_[i] == 0 && (eligible == nullptr || eligible[i] != 0);
       });
       for (std::size_t f = 0; f < dynamic_.size(); ++f) {  // dynamic_ doubles as BFS queue

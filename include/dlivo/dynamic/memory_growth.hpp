@@ -37,7 +37,7 @@ class MemoryGrowth {
                   std::vector<Label>& labels, const std::vector<std::uint32_t>& seeds, float radius,
                   int steps, OnStructure&& on_structure) {
     if (steps <= 0 || seeds.empty()) return 0;
-    region_.begin(grid, labels.size(), [&](std::size_t i) { return labels[i] == Label::kStatic; });
+    region_.begin(grid, [&](std::size_t i) { return labels[i] == Label::kStatic; });
     frontier_.assign(seeds.begin(), seeds.end());
     std::size_t grown = 0;
     for (int step = 0; step < steps && !frontier_.empty(); ++step) {

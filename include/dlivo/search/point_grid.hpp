@@ -78,6 +78,8 @@ class PointGrid {
     scatter_members();
   }
 
+  /// The points the grid indexes (those given to build()).
+  const Eigen::Vector3f* points() const { return points_; }
   float cell_size() const { return cell_size_; }
   float inv_cell_size() const { return inv_; }
   std::size_t num_cells() const { return cell_keys_.size(); }
