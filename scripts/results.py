@@ -68,7 +68,13 @@ LOCALISATION_VARIANTS = (
     ("no_dynamic", ("--no-dynamic",)),
     ("no_vio", ("--no-vio",)),
     ("no_vio_no_dynamic", ("--no-vio", "--no-dynamic")),
+    # The camera branch's ablation: movers give depth, map points and patches.
+    ("no_patch_mask", ("--no-dynamic-patch-mask",)),
 )
+# A corridor whose LiDAR geometry leaves its axis unconstrained and whose walls are textured:
+# what the camera adds to the LIO (target: LIVO ATE <= 0.5 x the LIO's).
+CORRIDOR_SETUP = ("OS1-32 corridor walk", "os1-32", "corridor", "walk", ())
+CORRIDOR_VARIANTS = (("dlivo", ()), ("no_vio", ("--no-vio",)))
 
 
 class Runner:
@@ -424,6 +430,21 @@ def localisation_experiment(runner, seconds, seeds):
     return rows, cmds
 
 
+def corridor_experiment(runner, seconds, seeds):
+    _, lidar, scene, motion, extra = CORRIDOR_SETUP
+    seqs = [Sequence(runner, lidar, scene, motion, seconds, seed, extra) for seed in seeds]
+    print("corridor: %d sequences" % len(seqs), flush=True)
+    runner.parallel(lambda s: runner.run(s.cmd), seqs)
+    jobs = [(s, variant, flags) for s in seqs for variant, flags in CORRIDOR_VARIANTS]
+    results = runner.parallel(lambda j: run_and_eval(runner, j[0], j[1], j[2]), jobs)
+    rows = {}
+    cmds = [s.cmd for s in seqs]
+    for (s, variant, _), res in zip(jobs, results):
+        rows.setdefault(s.name, {"seq": s, "runs": {}})["runs"][variant] = res
+        cmds.extend(res["cmds"])
+    return list(rows.values()), cmds
+
+
 # ---------------------------------------------------------------------------------------------
 # The page
 
@@ -473,7 +494,9 @@ def localisation_section(runner, rows, cmds, seconds):
         "sequence with camera. `--no-dynamic` is the static-world setting of FAST-LIVO2 (every "
         "point enters the LIO and the VIO), `--no-vio` the LIO alone with dynamic removal, "
         "`--no-vio --no-dynamic` the LIO alone without it (the static-world LiDAR-inertial "
-        "baseline). "
+        "baseline), `--no-dynamic-patch-mask` the camera branch's ablation (movers give depth, "
+        "map points and patches, as a static-world VIO takes them; the LIO still leaves them "
+        "out). "
         "The F1 column scores dlivo's per-point dynamic labels; the map columns give SRR / RNR "
         "[%%] of the static map of dlivo and of `--no-dynamic` (the map before / after dynamic "
         "removal), computed after the ATE alignment, whose rotation angle is listed because a "
@@ -483,22 +506,26 @@ def localisation_section(runner, rows, cmds, seconds):
         "then the share of the 0.1 m voxels holding such a point; target: below 1 %%." % seconds)
     out.append("")
     out.append("| sequence | seed | dlivo | --no-dynamic | --no-vio | --no-vio --no-dynamic | "
+               "--no-dynamic-patch-mask | "
                "dlivo F1 | dlivo map SRR / RNR | --no-dynamic map SRR / RNR | "
                "dlivo alignment [deg] | dlivo colours from movers: points / 0.1 m voxels | "
                "--no-dynamic colours from movers |")
-    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         ev = {k: v["eval"] for k, v in row["runs"].items()}
-        out.append("| %s | %d | %s | %s | %s | %s | %s | %s / %s | %s / %s | %s | %s | %s |" % (
+        cells = (
             row["label"], row["seed"],
             fmt(100.0 * ev["dlivo"]["ate"]["rmse"]), fmt(100.0 * ev["no_dynamic"]["ate"]["rmse"]),
             fmt(100.0 * ev["no_vio"]["ate"]["rmse"]),
             fmt(100.0 * ev["no_vio_no_dynamic"]["ate"]["rmse"]),
+            fmt(100.0 * ev["no_patch_mask"]["ate"]["rmse"]),
             fmt(ev["dlivo"]["labels"]["f1"], 3),
             fmt(pct(ev["dlivo"]["map"]["srr"])), fmt(pct(ev["dlivo"]["map"]["rnr"])),
             fmt(pct(ev["no_dynamic"]["map"]["srr"])), fmt(pct(ev["no_dynamic"]["map"]["rnr"])),
             fmt(rotation_deg(ev["dlivo"])),
-            color_share(ev["dlivo"], both=True), color_share(ev["no_dynamic"])))
+            color_share(ev["dlivo"], both=True), color_share(ev["no_dynamic"]))
+        out.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s / %s | %s / %s | %s | %s | "
+                   "%s |" % cells)
     notes = sorted({n for row in rows for r in row["runs"].values()
                     for n in r["eval"].get("notes", []) + r["summary"].get("warnings", [])})
     if notes:
@@ -509,6 +536,24 @@ def localisation_section(runner, rows, cmds, seconds):
             "The static map of the crowd sequence without (left) and with (right) dynamic "
             "removal: the ghost trails of the pedestrians are the difference.", "",
             "Commands:", "", commands_block(runner, cmds), ""]
+    return out
+
+
+def corridor_section(runner, rows, cmds, seconds):
+    out = ["## The camera on a LiDAR-degenerate corridor", ""]
+    out.append(
+        "ATE RMSE [cm] as above, %g s walks along a corridor whose walls give the LiDAR no hold "
+        "along its axis and are textured for the camera: dlivo against the LIO alone "
+        "(`--no-vio`); target: a ratio of at most 0.5. These runs are not timed." % seconds)
+    out.append("")
+    out.append("| sequence | seed | dlivo | --no-vio | dlivo / --no-vio |")
+    out.append("|---|---|---|---|---|")
+    for row in rows:
+        livo = 100.0 * row["runs"]["dlivo"]["eval"]["ate"]["rmse"]
+        lio = 100.0 * row["runs"]["no_vio"]["eval"]["ate"]["rmse"]
+        out.append("| %s | %d | %s | %s | %s |" % (
+            CORRIDOR_SETUP[0], row["seq"].seed, fmt(livo), fmt(lio), fmt(livo / lio)))
+    out += ["", "Commands:", "", commands_block(runner, cmds), ""]
     return out
 
 
@@ -638,6 +683,7 @@ def main():
 
     filt_rows, filt_cmds = filtering_experiment(runner, filter_seconds, seeds)
     loc_rows, loc_cmds = localisation_experiment(runner, loc_seconds, seeds)
+    corr_rows, corr_cmds = corridor_experiment(runner, loc_seconds, seeds)
 
     img = os.path.join(docs, "img")
     figure_trajectories(loc_rows, os.path.join(img, "trajectories.png"))
@@ -671,6 +717,7 @@ def main():
         page += ["**Quick mode**: short sequences and one seed; not the published tables.", ""]
     page += filtering_section(runner, filt_rows, filt_cmds, filter_seconds)
     page += localisation_section(runner, loc_rows, loc_cmds, loc_seconds)
+    page += corridor_section(runner, corr_rows, corr_cmds, loc_seconds)
     page += timing_section(runner, loc_rows, machine, jobs_note)
     page += ["## Machine", "",
              "%s, `nproc` = %s, %s; load average at the start %.2f / %.2f / %.2f (the machine "
