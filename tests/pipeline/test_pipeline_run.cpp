@@ -16,11 +16,17 @@ struct LabelScore {
   double recall() const { return tp + fn ? double(tp) / double(tp + fn) : 0.0; }
 };
 
+struct NoFrameHook {
+  template <typename Pipeline, typename Frame>
+  void operator()(const Pipeline&, const Frame&) const {}
+};
+
 /// Runs the pipeline over a generated sequence; labels are scored once all fates are known.
-template <typename Setup>
+/// on_frame(pipeline, frame result) sees the pipeline after each scan.
+template <typename Setup, typename OnFrame = NoFrameHook>
 LabelScore run_sequence(const dlivo::sim::SequenceSpec& spec, Setup&& setup,
                         std::vector<dlivo::StampedPose>* estimated = nullptr,
-                        std::vector<dlivo::StampedPose>* truth = nullptr) {
+                        std::vector<dlivo::StampedPose>* truth = nullptr, OnFrame&& on_frame = {}) {
   dlivo::sim::Generator gen(spec);
   auto pipeline = setup(gen);
   std::vector<std::vector<std::uint8_t>> labels, gt;
@@ -32,6 +38,7 @@ LabelScore run_sequence(const dlivo::sim::SequenceSpec& spec, Setup&& setup,
     while (next_imu < imu.size() && imu[next_imu].stamp_ns <= sim_scan.scan.end_ns)
       pipeline.add_imu(imu[next_imu++]);
     const auto& frame = pipeline.process(sim_scan.scan);
+    on_frame(pipeline, frame);
     labels.push_back(frame.labels);
     gt.push_back(sim_scan.labels);
     for (const auto& late : frame.late_labels)
@@ -157,24 +164,21 @@ TEST_CASE("the LIO map takes pending points at once, or only once they are relea
   spec.motion = "walk";
   spec.seconds = 2.0;
   spec.camera = false;
-  // Per frame: the LIO map's points, and whether the scan kept points pending.
+  // The LIO map's points after each frame.
   auto run = [&](bool maps_pending) {
-    dlivo::sim::Generator gen(spec);
-    auto settings = dlivo::pipeline::default_settings_for(gen.calibration());
-    REQUIRE(settings.lio_maps_pending);  // the OS1-32 default
-    settings.lio_maps_pending = maps_pending;
-    dlivo::pipeline::Pipeline<> pipeline(gen.calibration(), settings);
-    const auto& imu = gen.imu().noisy;
-    std::size_t next_imu = 0;
-    dlivo::sim::SimScan sim_scan;
     std::vector<std::size_t> map_points;
-    for (int k = 0; k < gen.scan_count(); ++k) {
-      gen.scan(k, sim_scan);
-      while (next_imu < imu.size() && imu[next_imu].stamp_ns <= sim_scan.scan.end_ns)
-        pipeline.add_imu(imu[next_imu++]);
-      pipeline.process(sim_scan.scan);
-      map_points.push_back(pipeline.estimator()->map().num_points());
-    }
+    run_sequence(
+        spec,
+        [&](dlivo::sim::Generator& gen) {
+          auto settings = dlivo::pipeline::default_settings_for(gen.calibration());
+          REQUIRE(settings.lio_maps_pending);  // the OS1-32 default
+          settings.lio_maps_pending = maps_pending;
+          return dlivo::pipeline::Pipeline<>(gen.calibration(), settings);
+        },
+        nullptr, nullptr,
+        [&](const auto& pipeline, const auto&) {
+          map_points.push_back(pipeline.estimator()->map().num_points());
+        });
     return map_points;
   };
   const std::vector<std::size_t> early = run(true), late = run(false);
@@ -190,10 +194,11 @@ TEST_CASE("the LIO map takes pending points at once, or only once they are relea
   // map starts with the first scan; otherwise it waits for a scan with decided points.
   CHECK(first_map(early) < first_map(late));
   CHECK(first_map(late) < early.size());
-  // The same scene either way: the maps end within 25 % of each other (released points are
-  // not mapped a second time).
+  // The same scene either way, but released points are not mapped a second time: the early
+  // map ends smaller (0.93 of the late one on this walk; inserting the released points again
+  // takes it to 1.01).
   const double ratio = static_cast<double>(early.back()) / static_cast<double>(late.back());
   MESSAGE("LIO map points at the end: " << early.back() << " against " << late.back());
-  CHECK(ratio > 0.8);
-  CHECK(ratio < 1.25);
+  CHECK(ratio > 0.85);
+  CHECK(ratio < 0.98);
 }

@@ -44,10 +44,10 @@ class RegionGrowth {
     }
   }
 
-  /// Offer the unvisited open points within `radius` [m] of q to claim(j), cell by cell in
-  /// the grid's order and in grid order within a cell: a point it claims (returns true for)
-  /// is visited and never offered again; one it declines stays open (the consistency check
-  /// declines points outside one cluster's box, which another's may hold).
+  /// Offer the unvisited open points within `radius` [m] of q to claim(j), cell by cell over
+  /// the cells the box q +- radius touches, in grid order within a cell: a point it claims
+  /// (returns true for) is visited and never offered again; one it declines stays open (the
+  /// consistency check declines points outside one cluster's box, which another's may hold).
   template <typename Claim>
   void visit_near(const search::PointGrid& grid, const Eigen::Vector3f& q, float radius,
                   Claim&& claim) {
