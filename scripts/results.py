@@ -384,6 +384,17 @@ def figure_timing(stage_rows, path):
 # The experiments
 
 
+def run_variants(runner, seqs, jobs):
+    """Runs the (sequence, variant, flags) jobs in parallel; one row of runs per sequence."""
+    results = runner.parallel(lambda j: run_and_eval(runner, j[0], j[1], j[2]), jobs)
+    rows = {}
+    cmds = [s.cmd for s in seqs]
+    for (s, variant, _), res in zip(jobs, results):
+        rows.setdefault(s.name, {"seq": s, "runs": {}})["runs"][variant] = res
+        cmds.extend(res["cmds"])
+    return list(rows.values()), cmds
+
+
 def filtering_experiment(runner, seconds, seeds):
     seqs = [Sequence(runner, "os1-32", scene, "fixed", seconds, seed, ("--no-camera",))
             for scene in FILTER_SCENES for seed in seeds]
@@ -395,13 +406,7 @@ def filtering_experiment(runner, seconds, seeds):
         for variant, flags in (("td", ()), ("no_td", ("--no-td",)),
                                ("no_vis", ("--no-visibility",))):
             jobs.append((s, variant, ("--poses", poses, *flags)))
-    results = runner.parallel(lambda j: run_and_eval(runner, j[0], j[1], j[2]), jobs)
-    rows = {}
-    cmds = [s.cmd for s in seqs]
-    for (s, variant, _), res in zip(jobs, results):
-        rows.setdefault(s.name, {"seq": s, "runs": {}})["runs"][variant] = res
-        cmds.extend(res["cmds"])
-    return list(rows.values()), cmds
+    return run_variants(runner, seqs, jobs)
 
 
 def localisation_experiment(runner, seconds, seeds):
@@ -436,13 +441,7 @@ def corridor_experiment(runner, seconds, seeds):
     print("corridor: %d sequences" % len(seqs), flush=True)
     runner.parallel(lambda s: runner.run(s.cmd), seqs)
     jobs = [(s, variant, flags) for s in seqs for variant, flags in CORRIDOR_VARIANTS]
-    results = runner.parallel(lambda j: run_and_eval(runner, j[0], j[1], j[2]), jobs)
-    rows = {}
-    cmds = [s.cmd for s in seqs]
-    for (s, variant, _), res in zip(jobs, results):
-        rows.setdefault(s.name, {"seq": s, "runs": {}})["runs"][variant] = res
-        cmds.extend(res["cmds"])
-    return list(rows.values()), cmds
+    return run_variants(runner, seqs, jobs)
 
 
 # ---------------------------------------------------------------------------------------------
