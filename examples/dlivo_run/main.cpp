@@ -41,6 +41,7 @@ struct Options {
   bool no_vio = false;
   bool no_dynamic_patch_mask = false;
   bool pending_masks_patches = false;
+  double pending_surface_range = -1.0;
   bool late_lio_map = false;
   double vio_sigma = -1.0;
   bool quiet = false;
@@ -152,8 +153,9 @@ int run_with(Reader& reader, const Options& o, const std::filesystem::path& inpu
   settings.visibility.enabled = !o.no_visibility;
   settings.seen_again.enabled = !o.no_seen_again;
   settings.vio = !o.no_vio && reader.has_camera();
-  settings.dynamic_patch_mask = !o.no_dynamic_patch_mask;
-  settings.pending_masks_patches = o.pending_masks_patches;
+  settings.camera_roles.dynamic_patch_mask = !o.no_dynamic_patch_mask;
+  settings.camera_roles.pending_masks_patches = o.pending_masks_patches;
+  settings.camera_roles.pending_surface_range = o.pending_surface_range;
   if (o.late_lio_map) settings.lio_maps_pending = false;
   if (o.vio_sigma > 0) settings.camera.vio.update.intensity_sigma = o.vio_sigma;
   dlivo::pipeline::Pipeline<> pipeline(reader.calibration(), settings, std::move(known));
@@ -307,6 +309,12 @@ int main(int argc, char** argv) {
   app.add_flag("--pending-masks-patches", o.pending_masks_patches,
                "points still pending a decision mask the photometric patches they touch, as "
                "dynamic points do (by default they mask only the colouring)");
+  app.add_option("--pending-surface-range", o.pending_surface_range,
+                 "pending points at least this far from the LiDAR [m] give the camera depth and "
+                 "visual map points (they still mask the colouring); negative: the range where "
+                 "the S-T neighbour threshold starts growing with range (11.7 m by default); "
+                 "1e9: never")
+      ->capture_default_str();
   app.add_flag("--late-lio-map", o.late_lio_map,
                "points pending a decision enter the LIO map only once released static (the "
                "default on non-repetitive LiDARs; on spinning ones the LIO maps them at once, "

@@ -14978,6 +14978,91 @@ class VisibilityFilter {
 // ---- begin dlivo/pipeline/settings.hpp ----
 // Settings of the composed system, and their defaults for a given LiDAR traits struct.
 
+// ---- begin dlivo/pipeline/camera_roles.hpp ----
+// CameraRoles: what each labelled LiDAR point of a scan does for the camera branch: give depth
+// and visual map points (a static surface), mask the photometric patches it touches, mask the
+// colouring of the output map, or several of these.
+//
+// Static points are surfaces; dynamic ones mask both the patches and the colouring. A pending
+// point is no known mover but may become one, so it always masks the colouring; whether it
+// also counts as a surface depends on its range. Beyond the range where a LiDAR's sample
+// spacing, not the fixed neighbour threshold, sets the S-T neighbourhood
+// (NeighbourhoodRules::max_distance / max_distance_per_metre, 11.7 m by default), structure
+// is sampled too sparsely for the short-term map to decide soon, and waiting is the normal
+// state of far walls and roads: on a Mid-360 street drive most of what the camera sees.
+// Nearer, a pending point is as likely the leading edge of a mover entering free space.
+
+#include <cmath>
+#include <cstdint>
+
+
+namespace dlivo::pipeline {
+
+struct CameraRoleSettings {
+  /// false (ablation): every point is a surface for the camera, as FAST-LIVO2 treats them:
+  /// movers give depth and map points, and their patches stay in the update.
+  bool dynamic_patch_mask = true;
+  /// true: pending points mask the patches they touch, as dynamic points do, and are never
+  /// surfaces. Each masks the 36 x 36 px coarsest footprint of a patch around it: on a sensor
+  /// that leaves much of a scan pending (a Mid-360 street drive: about 1,000 pending points
+  /// land in every image) the mask covers the image and the VIO has nothing to update with.
+  bool pending_masks_patches = false;
+  /// Pending points at least this far from the sensor are surfaces for the camera [m]; < 0:
+  /// the detector's neighbourhood.max_distance / max_distance_per_metre; a value beyond the
+  /// sensor's range: never. On the 20 s sequences of results.md, ATE [cm] of seeds 1 / 2 with
+  /// pending points never surfaces -> from 11.7 m: Mid-360 drives 0.62 / 0.55 -> 0.42 / 0.35,
+  /// Avia walks 1.38 / 1.11 -> 1.36 / 1.10, the OS1-32 walks unchanged (their rooms hold no
+  /// pending point that far). Every pending point a surface (0): Mid-360 0.42 / 0.36, but
+  /// Avia 1.46 / 1.13 and the second dense crowd 0.296 -> 0.308 (near movers still pending).
+  double pending_surface_range = -1.0;
+};
+
+/// The roles of one point (any combination).
+struct CameraRole {
+  bool surface = false;        ///< gives depth and may become a visual map point
+  bool masks_patches = false;  ///< excludes the photometric patches it touches
+  bool masks_colour = false;   ///< excludes the colouring of output-map points near it
+};
+
+class CameraRoles {
+ public:
+  CameraRoles(const CameraRoleSettings& s, const dynamic::NeighbourhoodRules& rules)
+      : s_(s), pending_range2_(squared(resolve_range(s.pending_surface_range, rules))) {}
+
+  /// The roles of a point labelled `label`, `range2` [m^2] from the sensor.
+  CameraRole operator()(dynamic::Label label, float range2) const {
+    CameraRole r;
+    if (label == dynamic::Label::kStatic || !s_.dynamic_patch_mask) {
+      r.surface = true;
+    } else if (label == dynamic::Label::kDynamic) {
+      r.masks_patches = r.masks_colour = true;
+    } else if (label == dynamic::Label::kPending) {
+      r.masks_colour = true;
+      if (s_.pending_masks_patches)
+        r.masks_patches = true;
+      else
+        r.surface = range2 >= pending_range2_;
+    }
+    return r;
+  }
+
+  /// The range from which pending points are surfaces [m].
+  float pending_surface_range() const { return std::sqrt(pending_range2_); }
+
+ private:
+  static float squared(double x) { return static_cast<float>(x * x); }
+  static double resolve_range(double range, const dynamic::NeighbourhoodRules& rules) {
+    if (range >= 0.0) return range;
+    return rules.max_distance_per_metre > 0.0 ? rules.max_distance / rules.max_distance_per_metre
+                                              : 1e9;
+  }
+
+  CameraRoleSettings s_;
+  float pending_range2_;
+};
+
+}  // namespace dlivo::pipeline
+// ---- end dlivo/pipeline/camera_roles.hpp ----
 // ---- begin dlivo/sensors/avia.hpp ----
 // Livox Avia: solid-state LiDAR with a non-repetitive rosette pattern and a built-in IMU in g.
 
@@ -15341,17 +15426,9 @@ struct PipelineSettings {
   bool dynamic = true;       ///< false: every valid point is static (the static-world baseline)
   bool time_delayed = true;  ///< false: unknown points are classified at once (paper's w/o TD)
   bool vio = true;           ///< false: no photometric update (the map is still coloured)
-  /// false (ablation): the camera branch treats every LiDAR point as static, as FAST-LIVO2
-  /// does: movers give depth and map points, and their patches stay in the update; the LIO
-  /// still leaves them out.
-  bool dynamic_patch_mask = true;
-  /// true: points still pending a decision also mask the photometric patches they touch, as
-  /// dynamic points do. false: they mask only the colouring (and, not being static, still
-  /// give no depth and no visual map points). A pending point is no known mover; on a
-  /// sensor that leaves much of a scan pending (a Mid-360 street drive: about 1,000 pending
-  /// points land in every image, each masking the 36 x 36 px coarsest footprint of a patch)
-  /// the mask covers the image and the VIO has nothing to update with.
-  bool pending_masks_patches = false;
+  /// What each labelled point does for the camera branch (camera_roles.hpp): depth and visual
+  /// map points, the photometric patch mask, the colouring mask; the LIO is not affected.
+  CameraRoleSettings camera_roles;
   /// true: the LIO update also registers the points still pending a decision (only static
   /// ones ever enter the maps). A pending point is no known mover, and the points that wait
   /// are mostly sparse, far structure (on a Mid-360 street drive: median range 30 m against
@@ -15465,7 +15542,8 @@ class Pipeline {
         detector_(detector_settings(settings)),
         output_map_(settings.output_map),
         visibility_(settings.visibility),
-        seen_again_(seen_again_settings(settings)) {
+        seen_again_(seen_again_settings(settings)),
+        camera_roles_(settings.camera_roles, settings.detector.neighbourhood) {
     range_ = lidar::RangeFilterSettings::from(calib.lidar);
     if (!known_poses_) estimator_ = std::make_unique<Estimator>(calib, settings.lio);
     if constexpr (CameraTraits::kHasCamera) {
@@ -15756,21 +15834,20 @@ class Pipeline {
     ScopedStage stage(result_.timing, Stage::kVio);
     const Image* image = camera_->take_image(scan.start_ns, scan.end_ns);
     if (image) {
-      // This scan's points at the LIO-updated pose: static ones give depth and new map
-      // points, the others (dynamic, undecided) mask the patches they touch.
+      // This scan's points at the LIO-updated pose, sorted by their roles (CameraRoles):
+      // surfaces give depth and new map points, movers mask patches and colouring.
       const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
+      const Eigen::Vector3f origin =
+          (T_upd_ * calib_.lidar.T_imu_lidar).translation().cast<float>();
       static_W_.clear();
       masked_W_.clear();
       patch_masked_W_.clear();
       for (std::size_t i = 0; i < labels_.size(); ++i) {
-        const dynamic::Label l = labels_[i];
-        if (l == dynamic::Label::kStatic || !settings_.dynamic_patch_mask) {
-          static_W_.push_back(correction * world_[i]);
-        } else if (l == dynamic::Label::kDynamic || l == dynamic::Label::kPending) {
-          masked_W_.push_back(correction * world_[i]);
-          if (l == dynamic::Label::kDynamic || settings_.pending_masks_patches)
-            patch_masked_W_.push_back(masked_W_.back());
-        }
+        const Eigen::Vector3f p = correction * world_[i];
+        const CameraRole role = camera_roles_(labels_[i], (p - origin).squaredNorm());
+        if (role.surface) static_W_.push_back(p);
+        if (role.masks_colour) masked_W_.push_back(p);
+        if (role.masks_patches) patch_masked_W_.push_back(p);
       }
       if (estimator_ && settings_.vio && !map_built_this_frame_) {
         const Eigen::Isometry3d offset = estimator_->motion_offset(image->stamp_ns);
@@ -16042,6 +16119,7 @@ class Pipeline {
   std::vector<dynamic::Label> labels_;
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
+  CameraRoles camera_roles_;
   std::vector<Eigen::Vector3f> static_W_, masked_W_, patch_masked_W_;
   std::vector<Eigen::Vector3f> returns_W_;  ///< world_ with the updated pose (update_maps)
   std::vector<HeldPoint> kept_, dropped_;

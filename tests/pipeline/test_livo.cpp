@@ -154,7 +154,7 @@ TEST_CASE("only dynamic points mask photometric patches unless pending ones are 
   spec.seed = 5;
   spec.crowd = true;
   const RunResult open = run(spec);
-  const RunResult masked = run(spec, [](auto& s) { s.pending_masks_patches = true; });
+  const RunResult masked = run(spec, [](auto& s) { s.camera_roles.pending_masks_patches = true; });
   MESSAGE("office crowd 4 s: " << open.vio_targets << " patches in " << open.vio_updates
                                << " VIO updates (ATE " << open.ate * 100 << " cm); with pending "
                                << "points masking patches " << masked.vio_targets << " in "

@@ -86,7 +86,8 @@ class Pipeline {
         detector_(detector_settings(settings)),
         output_map_(settings.output_map),
         visibility_(settings.visibility),
-        seen_again_(seen_again_settings(settings)) {
+        seen_again_(seen_again_settings(settings)),
+        camera_roles_(settings.camera_roles, settings.detector.neighbourhood) {
     range_ = lidar::RangeFilterSettings::from(calib.lidar);
     if (!known_poses_) estimator_ = std::make_unique<Estimator>(calib, settings.lio);
     if constexpr (CameraTraits::kHasCamera) {
@@ -377,21 +378,20 @@ class Pipeline {
     ScopedStage stage(result_.timing, Stage::kVio);
     const Image* image = camera_->take_image(scan.start_ns, scan.end_ns);
     if (image) {
-      // This scan's points at the LIO-updated pose: static ones give depth and new map
-      // points, the others (dynamic, undecided) mask the patches they touch.
+      // This scan's points at the LIO-updated pose, sorted by their roles (CameraRoles):
+      // surfaces give depth and new map points, movers mask patches and colouring.
       const Eigen::Isometry3f correction = (T_upd_ * T_pred_.inverse()).cast<float>();
+      const Eigen::Vector3f origin =
+          (T_upd_ * calib_.lidar.T_imu_lidar).translation().cast<float>();
       static_W_.clear();
       masked_W_.clear();
       patch_masked_W_.clear();
       for (std::size_t i = 0; i < labels_.size(); ++i) {
-        const dynamic::Label l = labels_[i];
-        if (l == dynamic::Label::kStatic || !settings_.dynamic_patch_mask) {
-          static_W_.push_back(correction * world_[i]);
-        } else if (l == dynamic::Label::kDynamic || l == dynamic::Label::kPending) {
-          masked_W_.push_back(correction * world_[i]);
-          if (l == dynamic::Label::kDynamic || settings_.pending_masks_patches)
-            patch_masked_W_.push_back(masked_W_.back());
-        }
+        const Eigen::Vector3f p = correction * world_[i];
+        const CameraRole role = camera_roles_(labels_[i], (p - origin).squaredNorm());
+        if (role.surface) static_W_.push_back(p);
+        if (role.masks_colour) masked_W_.push_back(p);
+        if (role.masks_patches) patch_masked_W_.push_back(p);
       }
       if (estimator_ && settings_.vio && !map_built_this_frame_) {
         const Eigen::Isometry3d offset = estimator_->motion_offset(image->stamp_ns);
@@ -663,6 +663,7 @@ class Pipeline {
   std::vector<dynamic::Label> labels_;
   std::vector<std::uint8_t> use_mask_;
   std::vector<Eigen::Vector3f> late_static_;
+  CameraRoles camera_roles_;
   std::vector<Eigen::Vector3f> static_W_, masked_W_, patch_masked_W_;
   std::vector<Eigen::Vector3f> returns_W_;  ///< world_ with the updated pose (update_maps)
   std::vector<HeldPoint> kept_, dropped_;

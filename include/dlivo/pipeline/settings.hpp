@@ -7,6 +7,7 @@
 #include <dlivo/map/colored_map.hpp>
 #include <dlivo/map/visibility_filter.hpp>
 #include <dlivo/pipeline/camera_branch.hpp>
+#include <dlivo/pipeline/camera_roles.hpp>
 #include <dlivo/sensors/avia.hpp>
 #include <dlivo/sensors/generic.hpp>
 #include <dlivo/sensors/mid360.hpp>
@@ -29,17 +30,9 @@ struct PipelineSettings {
   bool dynamic = true;       ///< false: every valid point is static (the static-world baseline)
   bool time_delayed = true;  ///< false: unknown points are classified at once (paper's w/o TD)
   bool vio = true;           ///< false: no photometric update (the map is still coloured)
-  /// false (ablation): the camera branch treats every LiDAR point as static, as FAST-LIVO2
-  /// does: movers give depth and map points, and their patches stay in the update; the LIO
-  /// still leaves them out.
-  bool dynamic_patch_mask = true;
-  /// true: points still pending a decision also mask the photometric patches they touch, as
-  /// dynamic points do. false: they mask only the colouring (and, not being static, still
-  /// give no depth and no visual map points). A pending point is no known mover; on a
-  /// sensor that leaves much of a scan pending (a Mid-360 street drive: about 1,000 pending
-  /// points land in every image, each masking the 36 x 36 px coarsest footprint of a patch)
-  /// the mask covers the image and the VIO has nothing to update with.
-  bool pending_masks_patches = false;
+  /// What each labelled point does for the camera branch (camera_roles.hpp): depth and visual
+  /// map points, the photometric patch mask, the colouring mask; the LIO is not affected.
+  CameraRoleSettings camera_roles;
   /// true: the LIO update also registers the points still pending a decision (only static
   /// ones ever enter the maps). A pending point is no known mover, and the points that wait
   /// are mostly sparse, far structure (on a Mid-360 street drive: median range 30 m against
