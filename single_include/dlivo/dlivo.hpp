@@ -2009,6 +2009,16 @@ class DelayedQueue {
 #include <limits>
 #include <vector>
 
+// ---- begin dlivo/search/detail/four_points.hpp ----
+// Four stored time-stamped points at a time against one query: their squared spatial
+// distances and their times in one SSE2 register each, lane i for point i. The neighbour
+// search (knn.hpp) and the short-term map's occupancy test walk voxel rings this way; both
+// must compute the distances exactly as their one-at-a-time tails do, so the arithmetic lives
+// here once.
+
+#include <Eigen/Core>
+#include <cstdint>
+
 // ---- begin dlivo/search/timed_voxel_grid.hpp ----
 // TimedVoxelGrid: a voxel grid of time-stamped points that grows by whole batches (scans) and
 // shrinks by whole batches from either end, without ever rebuilding.
@@ -2385,6 +2395,50 @@ class TimedVoxelGrid {
 #include <emmintrin.h>
 #endif
 
+namespace dlivo::search::detail {
+
+/// Index of the lowest set bit of a non-zero mask.
+inline int lowest_set_bit(std::uint64_t mask) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctzll(mask);
+#else
+  int i = 0;
+  while ((mask >> i & 1u) == 0) ++i;
+  return i;
+#endif
+}
+
+#if defined(__SSE2__)
+/// The query as the lanes x, y, z, t of a stored point, its t lane 0 so that the difference
+/// keeps each point's own time.
+inline __m128 query_lanes(const Eigen::Vector3f& q) {
+  return _mm_set_ps(0.0f, q.z(), q.y(), q.x());
+}
+
+struct FourPoints {
+  __m128 d2;  ///< squared distance of each point to the query [m^2]
+  __m128 t;   ///< time of each point [s]
+};
+
+/// pts[0..4) against the query lanes `q` (query_lanes): (dx^2 + dy^2) + dz^2 per point, the
+/// order of the scalar code's dx * dx + dy * dy + dz * dz.
+inline FourPoints four_points(const TimedPoint* pts, __m128 q) {
+  __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[0].x), q);
+  __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[1].x), q);
+  __m128 c = _mm_sub_ps(_mm_loadu_ps(&pts[2].x), q);
+  __m128 d = _mm_sub_ps(_mm_loadu_ps(&pts[3].x), q);
+  _MM_TRANSPOSE4_PS(a, b, c, d);  // a = dx of the four points, b = dy, c = dz, d = t
+  return {_mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c)), d};
+}
+#endif
+
+}  // namespace dlivo::search::detail
+// ---- end dlivo/search/detail/four_points.hpp ----
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace dlivo::dynamic {
 
 namespace detail {
@@ -2409,17 +2463,6 @@ inline std::uint64_t block_box_mask(const VoxelKey& first, const VoxelKey& lo, c
   return mask;
 }
 
-/// Index of the lowest set bit of a non-zero mask.
-inline int lowest_bit(std::uint64_t m) {
-#if defined(__GNUC__) || defined(__clang__)
-  return __builtin_ctzll(m);
-#else
-  int i = 0;
-  while ((m >> i & 1u) == 0) ++i;
-  return i;
-#endif
-}
-
 /// How a walk through a run of a voxel's points ended: a point taken at or before t within the
 /// radius (kFound), a point taken after t first (kNewer: the walk stops there, as occupied_in's
 /// does), or neither.
@@ -2431,19 +2474,16 @@ inline RunAnswer old_point_near(const search::TimedPoint* pts, std::uint32_t n,
                                 const Eigen::Vector3f& p, float r2, float t) {
   std::uint32_t i = 0;
 #if defined(__SSE2__)
-  const __m128 pv = _mm_set_ps(0.0f, p.z(), p.y(), p.x());  // lanes x, y, z, t
+  const __m128 pv = search::detail::query_lanes(p);
   const __m128 r2v = _mm_set1_ps(r2), tv = _mm_set1_ps(t);
   for (; i + 4 <= n; i += 4) {
-    __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[i].x), pv);
-    __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[i + 1].x), pv);
-    __m128 c = _mm_sub_ps(_mm_loadu_ps(&pts[i + 2].x), pv);
-    __m128 d = _mm_sub_ps(_mm_loadu_ps(&pts[i + 3].x), pv);
-    _MM_TRANSPOSE4_PS(a, b, c, d);  // a = dx of the four points, b = dy, c = dz, d = t
-    const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c));
-    const int near = _mm_movemask_ps(_mm_cmple_ps(d2, r2v));
-    const int newer = _mm_movemask_ps(_mm_cmpgt_ps(d, tv));
+    const search::detail::FourPoints four = search::detail::four_points(pts + i, pv);
+    const int near = _mm_movemask_ps(_mm_cmple_ps(four.d2, r2v));
+    const int newer = _mm_movemask_ps(_mm_cmpgt_ps(four.t, tv));
     // Only the lanes before the first newer point count, as the one-at-a-time walk stops there.
-    const int before = newer == 0 ? 0xf : (1 << lowest_bit(static_cast<std::uint64_t>(newer))) - 1;
+    const int before =
+        newer == 0 ? 0xf
+                   : (1 << search::detail::lowest_set_bit(static_cast<std::uint64_t>(newer))) - 1;
     if ((near & before) != 0) return RunAnswer::kFound;
     if (newer != 0) return RunAnswer::kNewer;
   }
@@ -2708,7 +2748,7 @@ class ShortTermMap {
           if (voxels == 0) continue;
           voxels &= detail::block_box_mask(first, lo, hi);
           for (; voxels != 0; voxels &= voxels - 1) {
-            const int bit = detail::lowest_bit(voxels);
+            const int bit = search::detail::lowest_set_bit(voxels);
             const VoxelKey k{first.x + (bit & 3), first.y + ((bit >> 2) & 3), first.z + (bit >> 4)};
             if (const auto* v = grid_.find(k); v != nullptr && f(k, *v)) return true;
           }
@@ -3437,48 +3477,32 @@ struct ShellVoxel {
   VoxelKey key;
 };
 
-/// Index of the lowest set bit of a non-zero 4-bit mask.
-inline int lowest_set_bit(int mask) {
-#if defined(__GNUC__) || defined(__clang__)
-  return __builtin_ctz(static_cast<unsigned>(mask));
-#else
-  int j = 0;
-  while (((mask >> j) & 1) == 0) ++j;
-  return j;
-#endif
-}
-
 /// Offer pts[0..n) to the selection: distances are computed four at a time (SSE2 where
 /// available), and only the points that beat the bound reach the selection.
 inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vector3f& q,
                       GreedySelection& sel) {
   std::uint32_t i = 0;
 #if defined(__SSE2__)
-  const __m128 qv = _mm_set_ps(0.0f, q.z(), q.y(), q.x());  // lanes x, y, z, t
+  const __m128 qv = query_lanes(q);
   const __m128 t_query = _mm_set1_ps(sel.t_query());
   const __m128 inv_bin_width = _mm_set1_ps(sel.inv_bin_width());
   for (; i + 4 <= n; i += 4) {
-    __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[i].x), qv);
-    __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[i + 1].x), qv);
-    __m128 c = _mm_sub_ps(_mm_loadu_ps(&pts[i + 2].x), qv);
-    __m128 d = _mm_sub_ps(_mm_loadu_ps(&pts[i + 3].x), qv);
-    _MM_TRANSPOSE4_PS(a, b, c, d);  // a = dx of the four points, b = dy, c = dz
-    const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c));
-    int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(sel.bound2())));
+    const FourPoints four = four_points(pts + i, qv);
+    int mask = _mm_movemask_ps(_mm_cmplt_ps(four.d2, _mm_set1_ps(sel.bound2())));
     if (mask == 0) continue;
     // The four temporal bins as temporal_bin() computes them (the same operations in the
-    // same order; d holds the times, the query's t lane being 0): off the insertion's path.
+    // same order): off the insertion's path.
     const __m128 x =
-        _mm_add_ps(_mm_mul_ps(_mm_sub_ps(d, t_query), inv_bin_width), _mm_set1_ps(0.5f));
+        _mm_add_ps(_mm_mul_ps(_mm_sub_ps(four.t, t_query), inv_bin_width), _mm_set1_ps(0.5f));
     const __m128i truncated = _mm_cvttps_epi32(x);
     const __m128 below = _mm_cmplt_ps(x, _mm_cvtepi32_ps(truncated));  // all ones: -1
     alignas(16) float dist[4];
     alignas(16) std::int32_t bins[4];
-    _mm_store_ps(dist, d2);
+    _mm_store_ps(dist, four.d2);
     _mm_store_si128(reinterpret_cast<__m128i*>(bins),
                     _mm_add_epi32(truncated, _mm_castps_si128(below)));
     for (; mask != 0; mask &= mask - 1) {  // the lanes that beat the bound, in order
-      const int j = lowest_set_bit(mask);
+      const int j = lowest_set_bit(static_cast<std::uint64_t>(mask));
       if (dist[j] < sel.bound2()) sel.offer_in_bin(pts[i + j], dist[j], bins[j]);
     }
   }

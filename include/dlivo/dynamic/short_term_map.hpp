@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <dlivo/core/ensure.hpp>
+#include <dlivo/search/detail/four_points.hpp>
 #include <dlivo/search/timed_voxel_grid.hpp>
 #include <dlivo/search/voxel_hash.hpp>
 
@@ -47,17 +48,6 @@ inline std::uint64_t block_box_mask(const VoxelKey& first, const VoxelKey& lo, c
   return mask;
 }
 
-/// Index of the lowest set bit of a non-zero mask.
-inline int lowest_bit(std::uint64_t m) {
-#if defined(__GNUC__) || defined(__clang__)
-  return __builtin_ctzll(m);
-#else
-  int i = 0;
-  while ((m >> i & 1u) == 0) ++i;
-  return i;
-#endif
-}
-
 /// How a walk through a run of a voxel's points ended: a point taken at or before t within the
 /// radius (kFound), a point taken after t first (kNewer: the walk stops there, as occupied_in's
 /// does), or neither.
@@ -69,19 +59,16 @@ inline RunAnswer old_point_near(const search::TimedPoint* pts, std::uint32_t n,
                                 const Eigen::Vector3f& p, float r2, float t) {
   std::uint32_t i = 0;
 #if defined(__SSE2__)
-  const __m128 pv = _mm_set_ps(0.0f, p.z(), p.y(), p.x());  // lanes x, y, z, t
+  const __m128 pv = search::detail::query_lanes(p);
   const __m128 r2v = _mm_set1_ps(r2), tv = _mm_set1_ps(t);
   for (; i + 4 <= n; i += 4) {
-    __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[i].x), pv);
-    __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[i + 1].x), pv);
-    __m128 c = _mm_sub_ps(_mm_loadu_ps(&pts[i + 2].x), pv);
-    __m128 d = _mm_sub_ps(_mm_loadu_ps(&pts[i + 3].x), pv);
-    _MM_TRANSPOSE4_PS(a, b, c, d);  // a = dx of the four points, b = dy, c = dz, d = t
-    const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c));
-    const int near = _mm_movemask_ps(_mm_cmple_ps(d2, r2v));
-    const int newer = _mm_movemask_ps(_mm_cmpgt_ps(d, tv));
+    const search::detail::FourPoints four = search::detail::four_points(pts + i, pv);
+    const int near = _mm_movemask_ps(_mm_cmple_ps(four.d2, r2v));
+    const int newer = _mm_movemask_ps(_mm_cmpgt_ps(four.t, tv));
     // Only the lanes before the first newer point count, as the one-at-a-time walk stops there.
-    const int before = newer == 0 ? 0xf : (1 << lowest_bit(static_cast<std::uint64_t>(newer))) - 1;
+    const int before =
+        newer == 0 ? 0xf
+                   : (1 << search::detail::lowest_set_bit(static_cast<std::uint64_t>(newer))) - 1;
     if ((near & before) != 0) return RunAnswer::kFound;
     if (newer != 0) return RunAnswer::kNewer;
   }
@@ -346,7 +333,7 @@ class ShortTermMap {
           if (voxels == 0) continue;
           voxels &= detail::block_box_mask(first, lo, hi);
           for (; voxels != 0; voxels &= voxels - 1) {
-            const int bit = detail::lowest_bit(voxels);
+            const int bit = search::detail::lowest_set_bit(voxels);
             const VoxelKey k{first.x + (bit & 3), first.y + ((bit >> 2) & 3), first.z + (bit >> 4)};
             if (const auto* v = grid_.find(k); v != nullptr && f(k, *v)) return true;
           }

@@ -21,6 +21,7 @@
 
 #include <dlivo/core/ensure.hpp>
 #include <dlivo/core/prefetch.hpp>
+#include <dlivo/search/detail/four_points.hpp>
 #include <dlivo/search/timed_voxel_grid.hpp>
 
 #if defined(__SSE2__)
@@ -206,48 +207,32 @@ struct ShellVoxel {
   VoxelKey key;
 };
 
-/// Index of the lowest set bit of a non-zero 4-bit mask.
-inline int lowest_set_bit(int mask) {
-#if defined(__GNUC__) || defined(__clang__)
-  return __builtin_ctz(static_cast<unsigned>(mask));
-#else
-  int j = 0;
-  while (((mask >> j) & 1) == 0) ++j;
-  return j;
-#endif
-}
-
 /// Offer pts[0..n) to the selection: distances are computed four at a time (SSE2 where
 /// available), and only the points that beat the bound reach the selection.
 inline void offer_run(const TimedPoint* pts, std::uint32_t n, const Eigen::Vector3f& q,
                       GreedySelection& sel) {
   std::uint32_t i = 0;
 #if defined(__SSE2__)
-  const __m128 qv = _mm_set_ps(0.0f, q.z(), q.y(), q.x());  // lanes x, y, z, t
+  const __m128 qv = query_lanes(q);
   const __m128 t_query = _mm_set1_ps(sel.t_query());
   const __m128 inv_bin_width = _mm_set1_ps(sel.inv_bin_width());
   for (; i + 4 <= n; i += 4) {
-    __m128 a = _mm_sub_ps(_mm_loadu_ps(&pts[i].x), qv);
-    __m128 b = _mm_sub_ps(_mm_loadu_ps(&pts[i + 1].x), qv);
-    __m128 c = _mm_sub_ps(_mm_loadu_ps(&pts[i + 2].x), qv);
-    __m128 d = _mm_sub_ps(_mm_loadu_ps(&pts[i + 3].x), qv);
-    _MM_TRANSPOSE4_PS(a, b, c, d);  // a = dx of the four points, b = dy, c = dz
-    const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, a), _mm_mul_ps(b, b)), _mm_mul_ps(c, c));
-    int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(sel.bound2())));
+    const FourPoints four = four_points(pts + i, qv);
+    int mask = _mm_movemask_ps(_mm_cmplt_ps(four.d2, _mm_set1_ps(sel.bound2())));
     if (mask == 0) continue;
     // The four temporal bins as temporal_bin() computes them (the same operations in the
-    // same order; d holds the times, the query's t lane being 0): off the insertion's path.
+    // same order): off the insertion's path.
     const __m128 x =
-        _mm_add_ps(_mm_mul_ps(_mm_sub_ps(d, t_query), inv_bin_width), _mm_set1_ps(0.5f));
+        _mm_add_ps(_mm_mul_ps(_mm_sub_ps(four.t, t_query), inv_bin_width), _mm_set1_ps(0.5f));
     const __m128i truncated = _mm_cvttps_epi32(x);
     const __m128 below = _mm_cmplt_ps(x, _mm_cvtepi32_ps(truncated));  // all ones: -1
     alignas(16) float dist[4];
     alignas(16) std::int32_t bins[4];
-    _mm_store_ps(dist, d2);
+    _mm_store_ps(dist, four.d2);
     _mm_store_si128(reinterpret_cast<__m128i*>(bins),
                     _mm_add_epi32(truncated, _mm_castps_si128(below)));
     for (; mask != 0; mask &= mask - 1) {  // the lanes that beat the bound, in order
-      const int j = lowest_set_bit(mask);
+      const int j = lowest_set_bit(static_cast<std::uint64_t>(mask));
       if (dist[j] < sel.bound2()) sel.offer_in_bin(pts[i + j], dist[j], bins[j]);
     }
   }
