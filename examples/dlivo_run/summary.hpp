@@ -210,9 +210,8 @@ void Summary::finish(const PipelineT& pipeline, const RunOutputs& outputs, doubl
       {"visibility_filter", settings_.dynamic && settings_.visibility.enabled},
       {"vio", settings_.vio},
       {"dynamic_patch_mask", settings_.camera_roles.dynamic_patch_mask},
-      {"pending_surface_range_m",
-       dlivo::pipeline::CameraRoles(settings_.camera_roles, settings_.detector.neighbourhood)
-           .pending_surface_range()},
+      {"pending_surface_range_m", dlivo::pipeline::pending_surface_range(
+                                      settings_.camera_roles, settings_.detector.neighbourhood)},
       {"interrupted", interrupted},
       {"scans", frames_},
       {"scans_with_pose", posed_},

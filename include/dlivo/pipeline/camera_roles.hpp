@@ -46,10 +46,19 @@ struct CameraRole {
   bool masks_colour = false;   ///< excludes the colouring of output-map points near it
 };
 
+/// The range from which pending points are surfaces [m]: the setting, or where the rules'
+/// neighbour threshold starts growing with range (never, 1e9 m, if it does not).
+inline double pending_surface_range(const CameraRoleSettings& s,
+                                    const dynamic::NeighbourhoodRules& rules) {
+  if (s.pending_surface_range >= 0.0) return s.pending_surface_range;
+  return rules.max_distance_per_metre > 0.0 ? rules.max_distance / rules.max_distance_per_metre
+                                            : 1e9;
+}
+
 class CameraRoles {
  public:
   CameraRoles(const CameraRoleSettings& s, const dynamic::NeighbourhoodRules& rules)
-      : s_(s), pending_range2_(squared(resolve_range(s.pending_surface_range, rules))) {}
+      : s_(s), pending_range2_(squared(dlivo::pipeline::pending_surface_range(s, rules))) {}
 
   /// The roles of a point labelled `label`, `range2` [m^2] from the sensor.
   CameraRole operator()(dynamic::Label label, float range2) const {
@@ -73,11 +82,6 @@ class CameraRoles {
 
  private:
   static float squared(double x) { return static_cast<float>(x * x); }
-  static double resolve_range(double range, const dynamic::NeighbourhoodRules& rules) {
-    if (range >= 0.0) return range;
-    return rules.max_distance_per_metre > 0.0 ? rules.max_distance / rules.max_distance_per_metre
-                                              : 1e9;
-  }
 
   CameraRoleSettings s_;
   float pending_range2_;
