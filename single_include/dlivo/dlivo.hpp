@@ -2031,7 +2031,9 @@ class DelayedQueue {
 // A batch is inserted sorted by voxel (Morton order, radix sort) so each voxel is looked up
 // once; it remembers its (voxel, count) runs, so expiring the oldest batch or retracting the
 // newest touches only its own voxels. Blocks are recycled through per-size free lists, so a
-// warm grid allocates nothing.
+// warm grid allocates nothing. A pose correction of the newest batch (move_newest_batch)
+// rewrites in place the points that stay in their voxel and moves only the few that cross
+// into another one.
 
 #include <algorithm>
 #include <cstddef>
@@ -2176,6 +2178,11 @@ class TimedVoxelGrid {
     sorter_.items().reserve(batch_points);
     while (batches_.size() < batches) batches_.emplace_back();
     for (Batch& b : batches_) b.runs.reserve(batch_points);
+    movers_.reserve(batch_points);
+    kept_index_.reserve(batch_points);
+    run_starts_.reserve(batch_points);
+    original_counts_.reserve(batch_points);
+    run_of_.reserve(voxels / 4);  // a batch's runs: a fraction of its points
   }
 
   /// Append points[0..n) as the newest batch.
@@ -2194,6 +2201,8 @@ class TimedVoxelGrid {
         n, [&](std::size_t i) { return keys_[i]; }, sorter_, "TimedVoxelGrid batch");
     const auto& items = sorter_.items();
     for (std::size_t s = 0; s < n;) {
+      // A few runs ahead (runs hold a handful of points): the index slot arrives in time.
+      if (s + kPrefetchItems < n) index_.prefetch(keys_[items[s + kPrefetchItems].payload]);
       const VoxelKey key = keys_[items[s].payload];
       std::size_t e = s + 1;
       while (e < n && items[e].code == items[s].code) ++e;
@@ -2209,13 +2218,66 @@ class TimedVoxelGrid {
       s = e;
     }
     num_points_ += n;
+    newest_sorted_ = true;
+  }
+
+  /// Replace the points of the newest batch by points[0..n), the same points moved (a small
+  /// rigid correction of the scan's pose): the grid then holds exactly what
+  /// pop_newest_batch() and insert_batch(points, n) would leave, each voxel's points in the
+  /// same order. The batch's sort is reused: a point that stays in its voxel is rewritten in
+  /// place, and only the voxels that points leave or enter change their run. Falls back to
+  /// the pop and insert when n differs from the batch's size or the sort no longer describes
+  /// the batch (after an earlier move that crossed voxels).
+  void move_newest_batch(const TimedPoint* points, std::size_t n) {
+    DLIVO_ENSURE(batch_count_ > 0, "TimedVoxelGrid: no batch to move");
+    Batch& b = batch_at(batch_count_ - 1);
+    if (!newest_sorted_ || n != b.points || n == 0) {
+      pop_newest_batch();
+      insert_batch(points, n);
+      return;
+    }
+    const auto& items = sorter_.items();
+    movers_.clear();
+    run_starts_.resize(b.runs.size());
+    original_counts_.resize(b.runs.size());
+    std::uint32_t first = 0;  // the run's first item
+    for (std::size_t ri = 0; ri < b.runs.size(); ++ri) {
+      if (ri + kPrefetchRuns < b.runs.size()) index_.prefetch(b.runs[ri + kPrefetchRuns].key);
+      Run& r = b.runs[ri];
+      run_starts_[ri] = first;
+      original_counts_[ri] = r.count;
+      VoxelRecord* v = index_.find(r.key);
+      const std::uint32_t mask = (1u << v->log2_capacity) - 1u;
+      TimedPoint* base = arena_.data() + v->block;
+      const std::uint32_t start = v->head + v->size - r.count;  // the run's ring position
+      std::uint32_t kept = 0;
+      for (std::uint32_t k = first; k < first + r.count; ++k) {
+        const std::uint32_t i = items[k].payload;
+        const TimedPoint& p = points[i];
+        const VoxelKey key = voxel_of(p.x, p.y, p.z, inv_voxel_size_);
+        if (key == r.key) {
+          base[(start + kept++) & mask] = p;
+        } else {
+          movers_.push_back({key, i});
+        }
+      }
+      first += r.count;
+      v->size -= r.count - kept;
+      r.count = kept;
+    }
+    if (movers_.empty()) return;
+    newest_sorted_ = false;
+    place_movers(b, points);
   }
 
   /// Remove the oldest batch (expiry of the oldest scan).
   void pop_oldest_batch() {
     DLIVO_ENSURE(batch_count_ > 0, "TimedVoxelGrid: no batch to pop");
+    if (batch_count_ == 1) newest_sorted_ = false;
     Batch& b = batch_at(0);
-    for (const Run& r : b.runs) {
+    for (std::size_t ri = 0; ri < b.runs.size(); ++ri) {
+      if (ri + kPrefetchRuns < b.runs.size()) index_.prefetch(b.runs[ri + kPrefetchRuns].key);
+      const Run& r = b.runs[ri];
       VoxelRecord* v = index_.find(r.key);
       v->head = (v->head + r.count) & ((1u << v->log2_capacity) - 1u);
       v->size -= r.count;
@@ -2231,6 +2293,7 @@ class TimedVoxelGrid {
   /// Remove the newest batch (retract a scan, e.g. to re-insert it with a corrected pose).
   void pop_newest_batch() {
     DLIVO_ENSURE(batch_count_ > 0, "TimedVoxelGrid: no batch to pop");
+    newest_sorted_ = false;
     Batch& b = batch_at(batch_count_ - 1);
     for (const Run& r : b.runs) {
       VoxelRecord* v = index_.find(r.key);
@@ -2312,7 +2375,16 @@ class TimedVoxelGrid {
     std::vector<Run> runs;
     std::size_t points = 0;
   };
+  /// A point of the newest batch that a move took into another voxel.
+  struct Mover {
+    VoxelKey key;         ///< its new voxel
+    std::uint32_t index;  ///< its index in the batch
+  };
   static constexpr std::uint32_t kMinLog2 = 3;  ///< smallest block: 8 points, two cache lines
+  /// How far ahead the index slots of a batch's voxels are prefetched, in runs and in sorted
+  /// points: the slots of a batch's voxels lie all over a table larger than the caches.
+  static constexpr std::size_t kPrefetchRuns = 8;
+  static constexpr std::size_t kPrefetchItems = 48;
 
   Batch& batch_at(std::size_t i) { return batches_[(head_ + i) % batches_.size()]; }
   const Batch& batch_at(std::size_t i) const { return batches_[(head_ + i) % batches_.size()]; }
@@ -2365,6 +2437,80 @@ class TimedVoxelGrid {
     v.log2_capacity = log2;
   }
 
+  /// The second half of move_newest_batch(): each mover joins its new voxel's run at its
+  /// place in batch order (a merge with the points of the batch that run already holds, or a
+  /// new run), then the runs left empty are dropped and their voxels released if empty.
+  void place_movers(Batch& b, const TimedPoint* points) {
+    std::sort(movers_.begin(), movers_.end(), [](const Mover& x, const Mover& y) {
+      if (x.key.x != y.key.x) return x.key.x < y.key.x;
+      if (x.key.y != y.key.y) return x.key.y < y.key.y;
+      if (x.key.z != y.key.z) return x.key.z < y.key.z;
+      return x.index < y.index;
+    });
+    run_of_.clear();  // which run of the batch holds a voxel
+    for (std::size_t r = 0; r < b.runs.size(); ++r)
+      run_of_.try_emplace(b.runs[r].key, static_cast<std::uint32_t>(r));
+    for (std::size_t g = 0; g < movers_.size();) {
+      std::size_t e = g + 1;
+      while (e < movers_.size() && movers_[e].key == movers_[g].key) ++e;
+      const VoxelKey key = movers_[g].key;
+      const auto m = static_cast<std::uint32_t>(e - g);
+      if (const std::uint32_t* r = run_of_.find(key)) {
+        merge_into_run(b.runs[*r], run_starts_[*r], original_counts_[*r], g, e, points);
+      } else {
+        auto [slot, created] = index_.try_emplace(key, VoxelRecord{});
+        if (created) *coarse_.try_emplace(coarse_of(key), 0u).first |= bit_in_block(key);
+        VoxelRecord& v = *slot;
+        reserve_in(v, v.size + m);
+        const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
+        TimedPoint* base = arena_.data() + v.block;
+        for (std::size_t k = g; k < e; ++k)
+          base[(v.head + v.size++) & mask] = points[movers_[k].index];
+        b.runs.push_back({key, m});
+      }
+      g = e;
+    }
+    std::size_t kept = 0;
+    for (const Run& r : b.runs) {
+      if (r.count > 0) {
+        b.runs[kept++] = r;
+        continue;
+      }
+      const VoxelRecord* v = index_.find(r.key);
+      if (v->size == 0) release(r.key, *v);
+    }
+    b.runs.resize(kept);
+  }
+
+  /// Merge movers_[g, e) (one voxel, in batch order) into the run `run`, whose voxel's ring
+  /// ends with the run.count points of the batch it kept, in batch order; the run's items are
+  /// sorter_.items()[start, start + original) (kept ones and leavers). From the back, so
+  /// that no kept point is overwritten before it is moved.
+  void merge_into_run(Run& run, std::uint32_t start, std::uint32_t original, std::size_t g,
+                      std::size_t e, const TimedPoint* points) {
+    const auto& items = sorter_.items();
+    kept_index_.clear();
+    for (std::uint32_t k = start; k < start + original; ++k) {
+      const std::uint32_t i = items[k].payload;
+      if (voxel_of(points[i].x, points[i].y, points[i].z, inv_voxel_size_) == run.key)
+        kept_index_.push_back(i);
+    }
+    VoxelRecord& v = *index_.find(run.key);
+    const auto m = static_cast<std::uint32_t>(e - g);
+    reserve_in(v, v.size + m);
+    const std::uint32_t mask = (1u << v.log2_capacity) - 1u;
+    TimedPoint* base = arena_.data() + v.block;
+    const std::uint32_t begin = v.head + v.size - run.count;  // ring position of the run
+    std::size_t a = kept_index_.size(), c = e;  // kept points and movers still to place
+    for (std::uint32_t out = run.count + m; out > 0; --out) {
+      const bool mover = a == 0 || (c > g && movers_[c - 1].index > kept_index_[a - 1]);
+      base[(begin + out - 1) & mask] =
+          mover ? points[movers_[--c].index] : base[(begin + --a) & mask];
+    }
+    v.size += m;
+    run.count += m;
+  }
+
   void release(const VoxelKey& key, const VoxelRecord& v) {
     deallocate(v.block, v.log2_capacity);
     index_.erase(key);
@@ -2386,6 +2532,13 @@ class TimedVoxelGrid {
   std::size_t num_points_ = 0;
   detail::RadixSorter sorter_;
   std::vector<VoxelKey> keys_;
+  bool newest_sorted_ = false;  ///< sorter_ holds the newest batch's sort, runs in its order
+  // Buffers of move_newest_batch().
+  std::vector<Mover> movers_;
+  VoxelHashMap<std::uint32_t> run_of_;
+  std::vector<std::uint32_t> run_starts_;       ///< each run's first item in sorter_
+  std::vector<std::uint32_t> original_counts_;  ///< each run's count before the move
+  std::vector<std::uint32_t> kept_index_;
 };
 
 }  // namespace dlivo::search
@@ -2552,11 +2705,11 @@ class ShortTermMap {
     scans_.push_back(info);
   }
 
-  /// Apply a rigid correction to the newest scan (delta = T_corrected * T_used^-1) and
-  /// re-insert it, so that later frames search it at its corrected place.
+  /// Apply a rigid correction to the newest scan (delta = T_corrected * T_used^-1), so that
+  /// later frames search it at its corrected place: the grid moves its points in place
+  /// (TimedVoxelGrid::move_newest_batch), as retracting and re-inserting them would leave it.
   void correct_newest(const Eigen::Isometry3d& delta) {
     DLIVO_ENSURE(!scans_.empty(), "ShortTermMap: no scan to correct");
-    grid_.pop_newest_batch();
     const Eigen::Matrix3f R = delta.linear().cast<float>();
     const Eigen::Vector3f t = delta.translation().cast<float>();
     for (search::TimedPoint& p : newest_) {
@@ -2565,7 +2718,7 @@ class ShortTermMap {
       p.y = q.y();
       p.z = q.z();
     }
-    push_newest();
+    grid_.move_newest_batch(newest_.data(), newest_.size());
     scans_.back().origin = delta * scans_.back().origin;
   }
 
@@ -15838,7 +15991,11 @@ class Pipeline {
       T_upd_ = estimator_->pose();
     }
     run_camera(scan);
-    if (estimator_ && settings_.dynamic) detector_.correct_current(T_upd_ * T_pred_.inverse());
+    if (estimator_ && settings_.dynamic) {
+      // The scan moves to its corrected place in the short-term map: part of that stage.
+      ScopedStage stage(result_.timing, Stage::kShortTermMap);
+      detector_.correct_current(T_upd_ * T_pred_.inverse());
+    }
     result_.has_pose = true;
     result_.pose.stamp_ns = result_.end_ns;
     result_.pose.q = Eigen::Quaterniond(T_upd_.linear());

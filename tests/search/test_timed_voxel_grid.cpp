@@ -4,7 +4,9 @@
 #include <dlivo/search/timed_voxel_grid.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
+#include <map>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -25,6 +27,22 @@ std::vector<std::tuple<float, float, float, float>> sorted_reference(
   for (const auto& b : batches)
     for (const TimedPoint& p : b) out.emplace_back(p.x, p.y, p.z, p.t);
   std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Every voxel's points in ring order, by voxel key: what a search or an occupancy walk reads.
+std::map<std::tuple<int, int, int>, std::vector<std::tuple<float, float, float, float>>>
+ordered_contents(const TimedVoxelGrid& g) {
+  std::map<std::tuple<int, int, int>, std::vector<std::tuple<float, float, float, float>>> out;
+  std::vector<dlivo::VoxelKey> keys;
+  g.for_each_point([&](const TimedPoint& p) {
+    keys.push_back(dlivo::search::voxel_of(p.x, p.y, p.z, g.inv_voxel_size()));
+  });
+  for (const dlivo::VoxelKey& k : keys) {
+    auto& pts = out[{k.x, k.y, k.z}];
+    if (!pts.empty()) continue;
+    g.for_each_in_voxel(k, [&](const TimedPoint& p) { pts.emplace_back(p.x, p.y, p.z, p.t); });
+  }
   return out;
 }
 
@@ -120,4 +138,71 @@ TEST_CASE("timed voxel grid rejects misuse") {
   grid.insert_batch(&p, 1);
   CHECK_THROWS_AS(grid.set_voxel_size(0.2f), dlivo::Error);
   CHECK_THROWS_AS(dlivo::search::TimedVoxelGrid(0.0f), dlivo::Error);
+}
+
+TEST_CASE("moving the newest batch leaves the grid as retracting and re-inserting it does") {
+  // The reference pops the newest batch and inserts the moved points; the grid under test
+  // moves them in place. Small rigid moves of clustered points (a scan's surfaces): most
+  // points stay in their voxel, some cross into a neighbour, some into an empty voxel, and
+  // some voxels lose all their points.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::uniform_int_distribution<int> size(0, 400);
+  std::uniform_int_distribution<int> action(0, 9);
+  TimedVoxelGrid moved(0.2f), reference(0.2f);
+  std::deque<std::vector<TimedPoint>> live;
+  float t = 0.0f;
+  int moves = 0, crossings = 0;
+  for (int step = 0; step < 300; ++step) {
+    const int a = action(rng);
+    if (a < 4 || live.empty()) {
+      std::vector<TimedPoint> batch(static_cast<std::size_t>(size(rng)));
+      for (std::size_t i = 0; i < batch.size(); ++i) {
+        const float cx = u(rng), cy = u(rng), cz = u(rng);
+        const std::size_t run = std::min<std::size_t>(batch.size() - i, 1 + rng() % 12);
+        for (std::size_t j = 0; j < run; ++j)
+          batch[i + j] = {cx + 0.01f * static_cast<float>(j), cy, cz,
+                          t + 1e-3f * static_cast<float>(i + j)};
+        i += run - 1;
+      }
+      moved.insert_batch(batch.data(), batch.size());
+      reference.insert_batch(batch.data(), batch.size());
+      live.push_back(batch);
+      t += 0.1f;
+    } else if (a < 6) {
+      moved.pop_oldest_batch();
+      reference.pop_oldest_batch();
+      live.pop_front();
+    } else {
+      // A rotation of up to 0.03 rad about z and a shift of up to 3 cm (voxels are 20 cm).
+      const float angle = 0.03f * u(rng), dx = 0.03f * u(rng), dy = 0.03f * u(rng),
+                  dz = 0.03f * u(rng);
+      std::vector<TimedPoint>& batch = live.back();
+      for (TimedPoint& p : batch) {
+        const auto before = dlivo::search::voxel_of(p.x, p.y, p.z, moved.inv_voxel_size());
+        const float x = std::cos(angle) * p.x - std::sin(angle) * p.y + dx;
+        const float y = std::sin(angle) * p.x + std::cos(angle) * p.y + dy;
+        p = {x, y, p.z + dz, p.t};
+        crossings += dlivo::search::voxel_of(p.x, p.y, p.z, moved.inv_voxel_size()) != before;
+      }
+      moved.move_newest_batch(batch.data(), batch.size());
+      reference.pop_newest_batch();
+      reference.insert_batch(batch.data(), batch.size());
+      ++moves;
+    }
+    REQUIRE(moved.num_batches() == live.size());
+    REQUIRE(moved.num_points() == reference.num_points());
+    REQUIRE(moved.num_voxels() == reference.num_voxels());
+    REQUIRE(ordered_contents(moved) == ordered_contents(reference));
+    REQUIRE(block_masks_match(moved, -8, 7));
+  }
+  CHECK(moves > 50);
+  CHECK(crossings > 500);            // the merge path, not only the in-place one
+  while (moved.num_batches() > 0) {  // every batch's runs still name its points
+    moved.pop_oldest_batch();
+    reference.pop_oldest_batch();
+    REQUIRE(ordered_contents(moved) == ordered_contents(reference));
+  }
+  CHECK(moved.num_points() == 0);
+  CHECK(moved.num_voxels() == 0);
 }

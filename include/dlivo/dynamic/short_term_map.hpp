@@ -137,11 +137,11 @@ class ShortTermMap {
     scans_.push_back(info);
   }
 
-  /// Apply a rigid correction to the newest scan (delta = T_corrected * T_used^-1) and
-  /// re-insert it, so that later frames search it at its corrected place.
+  /// Apply a rigid correction to the newest scan (delta = T_corrected * T_used^-1), so that
+  /// later frames search it at its corrected place: the grid moves its points in place
+  /// (TimedVoxelGrid::move_newest_batch), as retracting and re-inserting them would leave it.
   void correct_newest(const Eigen::Isometry3d& delta) {
     DLIVO_ENSURE(!scans_.empty(), "ShortTermMap: no scan to correct");
-    grid_.pop_newest_batch();
     const Eigen::Matrix3f R = delta.linear().cast<float>();
     const Eigen::Vector3f t = delta.translation().cast<float>();
     for (search::TimedPoint& p : newest_) {
@@ -150,7 +150,7 @@ class ShortTermMap {
       p.y = q.y();
       p.z = q.z();
     }
-    push_newest();
+    grid_.move_newest_batch(newest_.data(), newest_.size());
     scans_.back().origin = delta * scans_.back().origin;
   }
 

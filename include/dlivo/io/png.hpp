@@ -126,10 +126,9 @@ inline std::vector<std::uint8_t> encode_png(const Image& image,
   static const png_uint_32 formats[] = {PNG_FORMAT_GRAY, PNG_FORMAT_GA, PNG_FORMAT_RGB,
                                         PNG_FORMAT_RGBA};
   g.image.format = formats[image.channels - 1];
-  png_alloc_size_t size = 0;
-  DLIVO_ENSURE(
-      png_image_write_to_memory(&g.image, nullptr, &size, 0, image.data.data(), 0, nullptr) != 0,
-      source + ": " + g.image.message);
+  // One pass into a buffer of the largest size the encoding can take: asking libpng for the
+  // size first (a null buffer) compresses the whole image twice.
+  png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(g.image);
   std::vector<std::uint8_t> out(size);
   DLIVO_ENSURE(
       png_image_write_to_memory(&g.image, out.data(), &size, 0, image.data.data(), 0, nullptr) != 0,

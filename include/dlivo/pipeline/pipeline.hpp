@@ -354,7 +354,11 @@ class Pipeline {
       T_upd_ = estimator_->pose();
     }
     run_camera(scan);
-    if (estimator_ && settings_.dynamic) detector_.correct_current(T_upd_ * T_pred_.inverse());
+    if (estimator_ && settings_.dynamic) {
+      // The scan moves to its corrected place in the short-term map: part of that stage.
+      ScopedStage stage(result_.timing, Stage::kShortTermMap);
+      detector_.correct_current(T_upd_ * T_pred_.inverse());
+    }
     result_.has_pose = true;
     result_.pose.stamp_ns = result_.end_ns;
     result_.pose.q = Eigen::Quaterniond(T_upd_.linear());
