@@ -5081,18 +5081,21 @@ class DynamicDetector {
 
   // 6. The short-term static voxel map: this scan's static evidence and late static releases.
   void update_static_voxels(const ScanView& scan) {
-    // Marking is per voxel and in the order of the marks; with the static voxels equal to the
-    // query cells, cell order keeps each voxel's marks in scan order and needs one hash lookup
-    // per cell instead of one per point.
+    // Every mark of this scan carries t_now_, so once a voxel is marked, more marks of it in
+    // the same frame change nothing. With the static voxels equal to the query cells, the
+    // first static point of each cell marks its voxel for all of them.
     const bool same_cells =
         downsample_ && scan_grid_.inv_cell_size() == static_voxels_.inv_voxel_size();
-    auto mark = [&](std::uint32_t i) {
-      if (evidence_static_[i]) static_voxels_.mark(scan.points[i], t_now_);
-    };
     if (same_cells) {
-      for_each_valid_by_cell(scan.size, mark);
+      for (std::size_t c = 0; c < scan_grid_.num_cells(); ++c)
+        for (const std::uint32_t* m = scan_grid_.cell_begin(c); m != scan_grid_.cell_end(c); ++m)
+          if (evidence_static_[*m]) {
+            static_voxels_.mark(scan.points[*m], t_now_);
+            break;
+          }
     } else {
-      for (std::size_t i = 0; i < scan.size; ++i) mark(static_cast<std::uint32_t>(i));
+      for (std::size_t i = 0; i < scan.size; ++i)
+        if (evidence_static_[i]) static_voxels_.mark(scan.points[i], t_now_);
     }
     for (const ReleasedPoint& r : released_)
       if (r.fate == Fate::kStatic) static_voxels_.mark(r.p, map_.local_time(r.t));
